@@ -8,10 +8,16 @@ Prints, for the same thread counts:
   * a plain vectorised numpy implementation (np.roll streaming) and the speed-up over it;
   * the thesis's 500 x 100 channel with its cylinder (Zou-He inlet and outlet, walls, obstacle) against the
     periodic lattice of the same size;
+  * the collision operators side by side on the periodic 2048^2 lattice (BGK, and TRT, MRT and their Smagorinsky
+    variants when the lbm_mrt plugin is installed), float64 and float32, on the most threads: timed in
+    interleaved rounds (BGK, TRT, MRT, ... then again), each keeping its best round, so that a burst of load on a
+    shared machine hits one round of every operator rather than all rounds of one. Targets (issue 8): TRT >= 90 %
+    and MRT >= 75 % of BGK in float64;
   * the compile time of a first run (empty numba cache) and of a cached run, in fresh processes.
 
-    python benchmarks/bench_lbm.py            # full (a few minutes)
-    python benchmarks/bench_lbm.py --quick    # small sizes, for a smoke test
+    python benchmarks/bench_lbm.py                    # full (a few minutes)
+    python benchmarks/bench_lbm.py --quick            # small sizes, for a smoke test
+    python benchmarks/bench_lbm.py --operators-only   # only the operators side by side
 """
 
 from __future__ import annotations
@@ -52,13 +58,26 @@ def triad_bandwidth(threads: int, elements: int = 20_000_000, repeats: int = 10)
     return 24 * elements / best
 
 
-def periodic_fluid(n: int, precision: str, ny: int | None = None):
+#: The operators compared side by side: label -> (fluid component, its options besides the precision).
+OPERATORS = {
+    "bgk": ("lbm_bgk", {}),
+    "trt": ("lbm_trt", {}),
+    "mrt": ("lbm_mrt", {}),
+    "trt+smagorinsky": ("lbm_trt", {"smagorinsky": 0.1}),
+    "mrt+smagorinsky": ("lbm_mrt", {"smagorinsky": 0.1}),
+}
+OPERATOR_TARGETS = {"trt": 0.90, "mrt": 0.75}
+
+
+def periodic_fluid(n: int, precision: str, ny: int | None = None, solver: str = "lbm_bgk",
+                   options: dict | None = None):
+    """A periodic n x ny lattice (tau = 0.8, uniform flow (0.05, 0.02)) solved by the fluid component ``solver``."""
     from hybrid2d_core import Domain, Fluid, Run, Scene, Simulation
 
     ny = n if ny is None else ny
     scene = Scene(domain=Domain(size=(n, ny), periodic=(True, True)), run=Run(steps=1),
                   fluid=Fluid(density=1.0, viscosity=0.1, dx=1.0, tau=0.8, initial_velocity=(0.05, 0.02),
-                              options={"precision": precision}))
+                              solver=solver, options={"precision": precision, **(options or {})}))
     return Simulation(scene).fluid
 
 
@@ -126,6 +145,37 @@ print(time.perf_counter() - start)
 """
 
 
+def compare_operators(n: int, threads: int, rounds: int, seconds: float) -> dict:
+    """MLUPS of every installed operator of :data:`OPERATORS` on the periodic n^2 lattice, best of ``rounds``
+    interleaved rounds, float64 and float32; prints each against BGK."""
+    from hybrid2d_core.registry import default_registry
+
+    installed = set(default_registry().names("fluid"))
+    operators = {label: spec for label, spec in OPERATORS.items() if spec[0] in installed}
+    missing = sorted({solver for solver, _ in OPERATORS.values()} - installed)
+    print(f"\noperators side by side, periodic {n}^2, {threads} threads, best of {rounds} interleaved rounds"
+          + (f" (not installed: {', '.join(missing)})" if missing else ""))
+    out = {}
+    for precision in ("float64", "float32"):
+        fluids = {label: periodic_fluid(n, precision, solver=solver, options=options)
+                  for label, (solver, options) in operators.items()}
+        samples = {label: [] for label in fluids}
+        for _ in range(rounds):
+            for label, fluid in fluids.items():
+                samples[label].append(mlups(fluid, threads, seconds))
+        del fluids
+        best = {label: max(values) for label, values in samples.items()}
+        out[precision] = {"best": best, "samples": samples}
+        print(f"{precision}: {'operator':>16} {'MLUPS':>7} {'of BGK':>7}  rounds")
+        for label, speed in best.items():
+            target = OPERATOR_TARGETS.get(label)
+            verdict = "" if target is None or precision != "float64" else \
+                f"  target {target:.0%}: {'met' if speed / best['bgk'] >= target else 'NOT met'}"
+            print(f"{'':9}{label:>16} {speed:7.1f} {speed / best['bgk']:7.2f}  "
+                  f"{' '.join(f'{v:.0f}' for v in samples[label])}{verdict}")
+    return out
+
+
 def compile_times() -> tuple[float, float]:
     """Seconds from import to the first channel step with an empty numba cache, then with that cache."""
     with tempfile.TemporaryDirectory() as cache:
@@ -138,6 +188,8 @@ def compile_times() -> tuple[float, float]:
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="small sizes only (smoke test)")
+    parser.add_argument("--operators-only", action="store_true", help="only the operators side by side")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the operator comparison")
     parser.add_argument("--json", help="also write the results to this JSON file")
     args = parser.parse_args(argv)
     sizes = [256] if args.quick else [256, 1024, 2048]
@@ -146,8 +198,14 @@ def main(argv=None) -> dict:
     threads = list(range(1, max_threads + 1))
     results: dict = {"triad_GBs": {}, "periodic": [], "numpy": {}, "channel": {}}
 
-    print(f"numba {numba.__version__}, threading layer {numba.config.THREADING_LAYER}, "
-          f"{numba.config.NUMBA_NUM_THREADS} hardware threads")
+    load = os.getloadavg()
+    print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average {load[0]:.2f} {load[1]:.2f} "
+          f"{load[2]:.2f} on {os.cpu_count()} cores; numba {numba.__version__}, threading layer "
+          f"{numba.config.THREADING_LAYER}, {numba.config.NUMBA_NUM_THREADS} hardware threads")
+    results["load_average"] = load
+    if args.operators_only:
+        results["operators"] = compare_operators(sizes[-1], threads[-1], args.rounds, seconds)
+        return finish(results, args.json)
     for t in threads:
         results["triad_GBs"][t] = triad_bandwidth(t) / 1e9
         print(f"triad, {t} thread(s): {results['triad_GBs'][t]:.2f} GB/s")
@@ -184,12 +242,21 @@ def main(argv=None) -> dict:
         by = {r["precision"]: r["mlups"] for r in f64}
         print(f"float32 / float64 at {n}^2, {t} threads: {by['float32'] / by['float64']:.2f}")
 
+    results["operators"] = compare_operators(sizes[-1], t, 2 if args.quick else args.rounds, seconds)
+
     first, cached = compile_times()
     results["compile_s"] = {"first": first, "cached": cached}
     print(f"\nimport + build + first step of a channel: {first:.1f} s with an empty numba cache, "
           f"{cached:.1f} s cached")
-    if args.json:
-        with open(args.json, "w") as stream:
+    return finish(results, args.json)
+
+
+def finish(results: dict, json_path: str | None) -> dict:
+    """Print the load average at the end and write ``results`` to ``json_path`` if given."""
+    results["load_average_end"] = os.getloadavg()
+    print(f"\nload average at the end: {results['load_average_end'][0]:.2f}")
+    if json_path:
+        with open(json_path, "w") as stream:
             json.dump(results, stream, indent=2)
     return results
 

@@ -30,6 +30,8 @@ from .errors import DivergenceError, SceneError
 from .scene import BoundarySpec, Disc, Domain, Fluid, Material, Particles, Run, Scene
 
 PRECISIONS = ("float64", "float32")
+#: The numbers each run of a ladder records (besides its status).
+MEASURED = ("error", "wall_time", "cpu_time", "throughput", "memory", "steps")
 #: The operator label of cases without a fluid.
 NO_FLUID = "none"
 
@@ -56,13 +58,6 @@ class Case:
 
 
 # ------------------------------------------------------------------------------------------------ helpers
-def with_variant(scene: Scene, operator: str, precision: str) -> Scene:
-    """The scene with its fluid solved by ``operator`` in ``precision`` (other fluid options kept)."""
-    options = dict(scene.fluid.options)
-    options["precision"] = precision
-    return scene.evolve(fluid=attrs.evolve(scene.fluid, solver=operator, options=options))
-
-
 def fluid_operators(registry) -> dict[str, tuple[str, ...]]:
     """Fluid component name -> the precisions its options name (float64 only without a ``precision`` key)."""
     out = {}
@@ -71,6 +66,16 @@ def fluid_operators(registry) -> dict[str, tuple[str, ...]]:
         has_precision = params is not None and "precision" in attrs.fields_dict(params)
         out[name] = PRECISIONS if has_precision else ("float64",)
     return out
+
+
+def only(available: dict, names) -> dict:
+    """The entries of ``available`` named in ``names`` (all when None); an unknown name is a SceneError."""
+    if names is None:
+        return available
+    unknown = sorted(set(names) - set(available))
+    if unknown:
+        raise SceneError("--operators", unknown, f"not an installed operator; installed: {', '.join(available)}")
+    return {name: value for name, value in available.items() if name in names}
 
 
 def run_to_steady(sim, chunk: int, tol: float, limit: int) -> None:
@@ -383,8 +388,9 @@ class Measurement:
     status: str  # "ok", "diverged at step N: ...", "refused: ..."
     error: float = math.nan
     wall_time: float = math.nan
+    cpu_time: float = math.nan  # CPU seconds of the process over the time loop (all its threads)
     steps: int = 0
-    throughput: float = math.nan  # MLUPS (fluid cases) or particle-steps per second
+    throughput: float = math.nan  # MLUPS (fluid) or particle-steps per second, of the wall time
     memory: float = math.nan  # bytes
 
 
@@ -407,7 +413,7 @@ def measure(case: Case, resolution, operator: str | None, precision: str | None,
 
     scene = case.scene(resolution)
     if case.uses_fluid:
-        scene = with_variant(scene, operator, precision)
+        scene = scene.with_fluid_solver(operator, precision=precision)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Mach warnings of the reference set-ups (chosen by their authors)
         try:
@@ -425,9 +431,10 @@ def measure(case: Case, resolution, operator: str | None, precision: str | None,
                 case.prepare(sim)
             try:
                 sim.advance(1)
-                start, started = sim.step_count, time.perf_counter()
+                start, started, cpu_started = sim.step_count, time.perf_counter(), time.process_time()
                 error = case.drive(sim)
                 wall = time.perf_counter() - started
+                cpu = time.process_time() - cpu_started
             except DivergenceError as exc:
                 return Measurement(f"diverged at step {exc.step}: {exc.what}", steps=exc.step)
         steps = sim.step_count - start
@@ -435,14 +442,16 @@ def measure(case: Case, resolution, operator: str | None, precision: str | None,
             throughput = sim.fluid.shape[0] * sim.fluid.shape[1] * steps / wall / 1e6
         else:
             throughput = sim.particles.count * steps / wall
-        return Measurement("ok", float(error), wall, steps, throughput, float(tracemalloc.get_traced_memory()[1]))
+        return Measurement("ok", float(error), wall, cpu, steps, throughput,
+                           float(tracemalloc.get_traced_memory()[1]))
     finally:
         tracemalloc.stop()
 
 
-def speed_vs_error(*, quick: bool = False, cases=None, registry=None, precisions=PRECISIONS, log=print):
-    """Run the ladders (in ``precisions`` only, where given); returns the xarray.Dataset (case, resolution,
-    precision, operator)."""
+def speed_vs_error(*, quick: bool = False, cases=None, registry=None, precisions=PRECISIONS, operators=None,
+                   log=print):
+    """Run the ladders (in ``precisions`` and with the fluid components ``operators`` only, where given); returns
+    the xarray.Dataset (case, resolution, precision, operator)."""
     import xarray as xr
 
     from .registry import default_registry
@@ -451,11 +460,11 @@ def speed_vs_error(*, quick: bool = False, cases=None, registry=None, precisions
     selected = [CASES[name] for name in (cases or CASES)]
     ladders = {c.name: (c.quick if quick else c.default) for c in selected}
     selected = [c for c in selected if ladders[c.name]]
-    operators = fluid_operators(registry)
+    operators = only(fluid_operators(registry), operators)
     operator_names = list(operators) + ([NO_FLUID] if any(not c.uses_fluid for c in selected) else [])
     levels = max(len(ladders[c.name]) for c in selected)
     shape = (len(selected), levels, len(PRECISIONS), len(operator_names))
-    data = {name: np.full(shape, np.nan) for name in ("error", "wall_time", "throughput", "memory", "steps")}
+    data = {name: np.full(shape, np.nan) for name in MEASURED}
     status = np.full(shape, "", dtype=object)
     resolution = np.full((len(selected), levels), np.nan)
     for i, case in enumerate(selected):
@@ -479,6 +488,7 @@ def speed_vs_error(*, quick: bool = False, cases=None, registry=None, precisions
     attrs_of = {
         "error": {"units": "1", "long_name": "error against the case's reference (see error_name)"},
         "wall_time": {"units": "s", "long_name": "wall time of the time loop (compilation excluded)"},
+        "cpu_time": {"units": "s", "long_name": "CPU time of the process over the time loop, all threads"},
         "throughput": {"units": "see throughput_units", "long_name": "MLUPS (fluid) or particle-steps per second"},
         "memory": {"units": "byte", "long_name": "peak memory traced by tracemalloc over build and run"},
         "steps": {"units": "1", "long_name": "time steps timed"},
@@ -494,7 +504,15 @@ def speed_vs_error(*, quick: bool = False, cases=None, registry=None, precisions
                                                    for c in selected], dtype=str))
     ds.attrs["mode"] = "quick" if quick else "default"
     ds.attrs["versions"] = str(registry.versions())
+    ds.attrs["threads"] = numba_threads()
     return ds
+
+
+def numba_threads() -> int:
+    """The number of threads numba's parallel kernels run on in this process."""
+    from .numba_setup import configure
+
+    return int(configure().get_num_threads())
 
 
 # ---------------------------------------------------------------------------------------------- reports
@@ -515,8 +533,8 @@ def markdown(ds, figures: str = "figures") -> str:
         unit = str(c.throughput_units.values)
         out += [f"### {c.title.values}", "", f"Reference: {c.reference.values}. Error: {c.error_name.values}.", "",
                 f"![{case}]({figures}/speed-vs-error-{case}.png)", "",
-                f"| {c.resolution_name.values} | operator | precision | steps | wall time [s] | {unit} | "
-                f"memory [MB] | error | status |", "|---|---|---|---|---|---|---|---|---|"]
+                f"| {c.resolution_name.values} | operator | precision | steps | wall time [s] | CPU time [s] | "
+                f"{unit} | memory [MB] | error | status |", "|---|---|---|---|---|---|---|---|---|---|"]
         for operator, precision, line in _members(ds, case):
             for j in line.resolution.values:
                 status = str(line.status.values[j])
@@ -525,15 +543,16 @@ def markdown(ds, figures: str = "figures") -> str:
                 value = float(c.resolution_value.values[j])
                 row = line.isel(resolution=j)
                 out.append(f"| {value:g} | {operator} | {precision} | {int(row.steps) if np.isfinite(row.steps) else '-'}"
-                           f" | {float(row.wall_time):.3g} | {float(row.throughput):.3g} | "
+                           f" | {float(row.wall_time):.3g} | {float(row.cpu_time):.3g} | {float(row.throughput):.3g} | "
                            f"{float(row.memory) / 1e6:.3g} | {float(row.error):.3g} | {status} |")
         out.append("")
     return "\n".join(out)
 
 
 def plot(ds, directory: Path) -> list[Path]:
-    """One log-log PNG per case: error against wall time, one line per operator and precision, each point
-    labelled with its resolution."""
+    """One log-log PNG per case: error against the CPU time of the time loop (on one thread: the wall time on an
+    idle core, and unlike the wall time not inflated when other processes share the cores), one line per operator
+    and precision, each point labelled with its resolution."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -548,11 +567,11 @@ def plot(ds, directory: Path) -> list[Path]:
             ok = (line.status.values == "ok") & (line.error.values > 0)
             if not ok.any():
                 continue
-            wall, error = line.wall_time.values[ok], line.error.values[ok]
-            ax.loglog(wall, error, "o-", label=f"{operator} {precision}")
-            for w, e, r in zip(wall, error, c.resolution_value.values[ok]):
-                ax.annotate(f"{r:g}", (w, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
-        ax.set_xlabel("wall time [s]")
+            cpu, error = line.cpu_time.values[ok], line.error.values[ok]
+            ax.loglog(cpu, error, "o-", label=f"{operator} {precision}")
+            for t, e, r in zip(cpu, error, c.resolution_value.values[ok]):
+                ax.annotate(f"{r:g}", (t, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
+        ax.set_xlabel(f"CPU time [s], {ds.attrs.get('threads', '?')} thread(s)")
         ax.set_ylabel("error")
         ax.set_title(str(c.title.values), fontsize=9)
         if ax.lines:
@@ -568,13 +587,15 @@ def plot(ds, directory: Path) -> list[Path]:
 # ---------------------------------------------------------------------------------------------- command
 INTRO = """# Speed against error
 
-Generated by `{command}` ({mode} mode, {timing}; do not edit by hand). Each case
+Generated by `{command}` ({mode} mode, {timing}; numba threads: {threads}; do not edit by hand). Each case
 runs a ladder of resolutions in every precision and with every collision operator of the installed fluid plugins
-(found through the registry). Wall time is the time loop only (compilation excluded); throughput is MLUPS
-(million lattice-cell updates per second) for fluid cases and particle-steps per second for DEM cases; memory is
-the peak of the numpy allocations traced by `tracemalloc` over the build and the run. Read off which resolution
-buys a given error at what cost. Timings come from one run on a shared 2-core machine and are noisy: compare rows
-of one table, not tables of different runs. Plugin versions: {versions}.
+(found through the registry). Wall time and CPU time are those of the time loop only (compilation excluded); the
+CPU time counts every thread of the process and, unlike the wall time, does not grow while the process waits for
+a core, so the figures plot error against CPU time. Throughput is MLUPS (million lattice-cell updates per second
+of wall time) for fluid cases and particle-steps per second for DEM cases; memory is the peak of the numpy
+allocations traced by `tracemalloc` over the build and the run. Read off which resolution buys a given error at
+what cost. Timings come from one run on a shared 2-core machine: compare rows of one table, not tables of
+different runs. Plugin versions: {versions}.
 
 The raw numbers are the netCDF written by the same command (dims case, resolution, precision, operator).
 """
@@ -593,14 +614,15 @@ def merge(paths) -> "xarray.Dataset":
         for piece in pieces[1:]:
             combined, piece = xr.align(combined, piece, join="outer", fill_value={"status": ""})
             ran = piece.status.fillna("") != ""
-            for name in ("error", "wall_time", "throughput", "memory", "steps", "status"):
+            for name in MEASURED + ("status",):
                 combined[name] = xr.where(ran, piece[name], combined[name])
         by_case.append(combined)
     merged = xr.concat(by_case, dim="case", join="outer", data_vars="all", fill_value={"status": ""})
     for name in ("status", "title", "reference", "error_name", "resolution_name", "throughput_units"):
         merged[name] = merged[name].fillna("").astype(str)
     merged.attrs = {"mode": ", ".join(sorted({p.attrs["mode"] for p in parts})),
-                    "versions": parts[0].attrs["versions"]}
+                    "versions": parts[0].attrs["versions"],
+                    "threads": ", ".join(sorted({str(p.attrs.get("threads", "?")) for p in parts}))}
     return merged
 
 
@@ -620,7 +642,8 @@ def main(args, command: str = "hybrid2d bench") -> int:
     if args.merge:
         ds = merge(args.merge)
     else:
-        ds = speed_vs_error(quick=args.quick, cases=args.cases, precisions=args.precisions or PRECISIONS)
+        ds = speed_vs_error(quick=args.quick, cases=args.cases, precisions=args.precisions or PRECISIONS,
+                            operators=args.operators)
     ds.to_netcdf(args.output)
     print(f"hybrid2d bench: results -> {args.output}")
     if args.docs:
@@ -628,6 +651,7 @@ def main(args, command: str = "hybrid2d bench") -> int:
         plot(ds, docs / "figures")
         arguments = " --quick" * args.quick + (f" --cases {' '.join(args.cases)}" if args.cases else "") + (
             f" --precisions {' '.join(args.precisions)}" if args.precisions else "") + (
+            f" --operators {' '.join(args.operators)}" if args.operators else "") + (
             f" --merge {' '.join(args.merge)}" if args.merge else "")
         if args.merge:
             timing = (f"merged from {len(args.merge)} results files run in parallel processes; the timed loops "
@@ -635,7 +659,7 @@ def main(args, command: str = "hybrid2d bench") -> int:
         else:
             timing = f"{(time.perf_counter() - started) / 60:.1f} minutes on this machine"
         intro = INTRO.format(command=f"{command}{arguments} --docs {args.docs}", mode=ds.attrs["mode"],
-                             timing=timing, versions=ds.attrs["versions"])
+                             timing=timing, versions=ds.attrs["versions"], threads=ds.attrs.get("threads", "?"))
         page = docs / "speed-vs-error.md"
         kept = _model_only_section(page.read_text()) if page.exists() else ""
         page.write_text(intro + "\n" + markdown(ds) + kept)

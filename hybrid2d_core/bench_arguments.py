@@ -7,6 +7,8 @@ def _common(parser, output: str, page: str) -> None:
     parser.add_argument("--quick", action="store_true", help="short runs (what the tests use)")
     parser.add_argument("-o", "--output", default=output, help=f"netCDF file of the results (default {output})")
     parser.add_argument("--docs", metavar="DIR", help=f"also write DIR/{page} and its figures in DIR/figures")
+    parser.add_argument("--operators", nargs="+", metavar="OPERATOR",
+                        help="only these fluid operators (default: every one installed; names in the page's tables)")
 
 
 def bench(parser) -> None:

@@ -359,6 +359,12 @@ class Scene:
         """A copy with some top-level sections replaced."""
         return attrs.evolve(self, **changes)
 
+    def with_fluid_solver(self, solver: str, **options) -> "Scene":
+        """A copy whose fluid is solved by the fluid component ``solver``, its other fluid options kept and
+        ``options`` added (or replacing those of the same key)."""
+        fluid = attrs.evolve(self.fluid, solver=solver, options={**self.fluid.options, **options})
+        return self.evolve(fluid=fluid)
+
 
 def _check_fluid(domain: Domain, fluid: Fluid) -> None:
     for axis, length in zip("xy", domain.size):

@@ -1,7 +1,8 @@
 """The stability matrix: ``hybrid2d stability`` and docs/stability.md.
 
-Each row varies one parameter of a hard case over its range; each cell runs the case through the scheduler and says
-how it ended:
+Each row varies one parameter of a hard case over its range; the fluid and coupled rows repeat the sweep with every
+fluid operator installed (:func:`fluid_operators`: each fluid component with its default options, and the named
+variants of :data:`OPERATOR_VARIANTS`). Each cell runs the case through the scheduler and says how it ended:
 
 * ``accurate``: the run completed and the row's measure is within its tolerance of the row's reference;
 * ``completes``: the run completed with a finite state, but is not within tolerance (or the row has no reference
@@ -32,6 +33,22 @@ from .errors import DivergenceError, SceneError
 from .scene import BoundarySpec, BoxSide, Coupling, Disc, Domain, Fluid, Material, Particles, Run, Scene
 
 OUTCOMES = ("accurate", "completes", "diverged", "refused", "silent NaN")
+#: The operator label of the particle rows (no fluid).
+NO_FLUID = "none"
+#: Operators besides the fluid components' defaults: label -> (component, options). The high-Reynolds setting of
+#: docs/validation/lbm_mrt.md (Smagorinsky C_s = 0.1, s_q = 1.2), run where lbm_mrt is installed.
+OPERATOR_VARIANTS = {"lbm_mrt+smagorinsky": ("lbm_mrt", {"smagorinsky": 0.1, "s_q": 1.2})}
+
+
+def fluid_operators(registry=None) -> dict[str, tuple[str, dict]]:
+    """Label -> (fluid component, options) of every installed fluid component (default options) and of the
+    installed variants of :data:`OPERATOR_VARIANTS`, lbm_bgk first."""
+    from .registry import default_registry
+
+    names = sorted((registry or default_registry()).names("fluid"), key=lambda name: (name != "lbm_bgk", name))
+    operators = {name: (name, {}) for name in names}
+    operators.update({label: spec for label, spec in OPERATOR_VARIANTS.items() if spec[0] in names})
+    return operators
 
 
 @attrs.frozen
@@ -44,9 +61,10 @@ class Cell:
 
 @attrs.frozen
 class Row:
-    """A hard case swept over ``values`` (``quick``: the test's subset). ``run(value, quick)`` returns
-    (simulation after its run, measure or None, reference text); ``tolerance`` the relative or absolute bound on
-    the measure named in ``accuracy``. ``remedy`` says what would make failing BGK cells pass."""
+    """A hard case swept over ``values`` (``quick``: the test's subset). ``run(value, quick, operator)`` returns
+    (simulation after its run, measure or None, reference text), ``operator`` a (fluid component, options) pair
+    (None for the particle rows); ``tolerance`` the relative or absolute bound on the measure named in
+    ``accuracy``. ``remedy`` says what would make failing BGK cells pass."""
 
     name: str
     group: str
@@ -58,6 +76,10 @@ class Row:
     accuracy: str
     tolerance: float
     remedy: str = ""
+
+    @property
+    def uses_fluid(self) -> bool:
+        return self.group != "particles"
 
 
 def finite_state(sim) -> bool:
@@ -71,13 +93,16 @@ def finite_state(sim) -> bool:
     return True
 
 
-def run_cell(row: Row, value, quick: bool) -> Cell:
-    """One cell: never raises for a diverged, refused or inaccurate run."""
+def run_cell(row: Row, value, quick: bool, operator: tuple[str, dict] | None = None) -> Cell:
+    """One cell (``operator``: the fluid's (component, options), None for lbm_bgk's defaults or no fluid): never
+    raises for a diverged, refused or inaccurate run."""
     started = time.perf_counter()
+    if operator is None and row.uses_fluid:
+        operator = ("lbm_bgk", {})
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            sim, measure, reference = row.run(value, quick)
+            sim, measure, reference = row.run(value, quick, operator)
     except SceneError as exc:
         return Cell("refused", str(exc), wall_time=time.perf_counter() - started)
     except DivergenceError as exc:
@@ -92,29 +117,32 @@ def run_cell(row: Row, value, quick: bool) -> Cell:
                 f"{row.tolerance:g}); {sim.step_count} steps", wall_time=wall)
 
 
-def _simulation(scene):
+def _simulation(scene, operator=None):
+    """The scene's simulation, its fluid solved by ``operator`` = (component, options) when given."""
     from .scheduler import Simulation
 
+    if operator is not None:
+        scene = scene.with_fluid_solver(operator[0], **operator[1])
     return Simulation(scene)
 
 
 # ----------------------------------------------------------------------------------------------- fluid rows
-def taylor_green_tau(tau, quick):
+def taylor_green_tau(tau, quick, operator):
     """Taylor-Green 32 x 32, u0 = 0.05 (lattice), for one decay time or at most 5000 steps (500 quick)."""
     from . import bench
 
     scene = bench.taylor_green_scene(32, tau=tau, velocity=0.05)
-    sim = _simulation(scene.evolve(run=Run(steps=min(scene.run.steps, 500 if quick else 5000))))
+    sim = _simulation(scene.evolve(run=Run(steps=min(scene.run.steps, 500 if quick else 5000))), operator)
     bench.taylor_green_prepare(sim)
     sim.advance(sim.total_steps)
     return sim, bench.taylor_green_error(sim), "Taylor & Green (1937)"
 
 
-def taylor_green_mach(mach, quick):
+def taylor_green_mach(mach, quick, operator):
     """Taylor-Green 32 x 32, tau = 0.8, u0 = Ma cs, one decay time (130 steps)."""
     from . import bench
 
-    sim = _simulation(bench.taylor_green_scene(32, velocity=mach / math.sqrt(3)))
+    sim = _simulation(bench.taylor_green_scene(32, velocity=mach / math.sqrt(3)), operator)
     bench.taylor_green_prepare(sim)
     sim.advance(sim.total_steps)
     return sim, bench.taylor_green_error(sim), "Taylor & Green (1937)"
@@ -124,7 +152,7 @@ def taylor_green_mach(mach, quick):
 CAVITY_TAU = {100: 0.5 + 3 * 0.1 * 64 / 100, 1000: 0.5 + 3 * 0.1 * 64 / 1000}
 
 
-def cavity_tau(tau, quick):
+def cavity_tau(tau, quick, operator):
     """Lid-driven cavity 64 x 64, lid 0.1 (lattice), Re = 19.2 / (tau - 1/2), 20000 steps (31 L/U; quick 2000).
     Ghia et al. (1982) where Re is 100 or 1000."""
     from hybrid2d_lbm_bgk.cases import lid_driven_cavity
@@ -133,7 +161,7 @@ def cavity_tau(tau, quick):
 
     reynolds = 3 * 0.1 * 64 / (tau - 0.5)
     scene = lid_driven_cavity(reynolds, 64)
-    sim = _simulation(scene.evolve(run=Run(steps=2000 if quick else 20000)))
+    sim = _simulation(scene.evolve(run=Run(steps=2000 if quick else 20000)), operator)
     sim.advance(sim.total_steps)
     ghia = next((re for re, t in CAVITY_TAU.items() if abs(t - tau) < 1e-9), None)
     if ghia is None or quick:
@@ -141,12 +169,20 @@ def cavity_tau(tau, quick):
     return sim, bench.cavity_centre_line_error(sim, ghia), "Ghia et al. (1982)"
 
 
-def cylinder_reynolds(reynolds, quick):
-    """The thesis's channel (500 x 100, d = 20 cells, u_max = 0.1), parabolic start, 10000 steps (quick 1500)."""
-    from hybrid2d_lbm_bgk.cases import parabolic_start, thesis_channel
+#: Inlet centre-line speed of the cylinder row (lattice): at the thesis's 0.1 every operator trips the Mach guard
+#: in the start-up beside the cylinder above Re = 100 (docs/validation/lbm_mrt.md).
+CYLINDER_U_MAX = 0.05
 
-    sim = _simulation(thesis_channel(reynolds, steps=1500 if quick else 10000))
-    parabolic_start(sim.fluid, 0.1)
+
+def cylinder_reynolds(reynolds, quick, operator):
+    """The thesis's channel (500 x 100, d = 20 cells) at u_max = 0.05 (tau = 0.5 + 3 u_max d / Re), from rest with a
+    transverse seed of 1e-4 u_max, 20000 steps (1.3 flow-through times at the mean inlet speed; quick 1500), as in
+    tests/lbm_mrt/test_cylinder.py."""
+    from hybrid2d_lbm_bgk.cases import thesis_channel
+
+    scene = thesis_channel(reynolds, u_max=CYLINDER_U_MAX, steps=1500 if quick else 20000)
+    sim = _simulation(scene, operator)
+    sim.fluid.set_equilibrium(None, (0.0, 1e-4 * CYLINDER_U_MAX))
     sim.advance(sim.total_steps)
     return sim, None, f"tau = {sim.fluid.relaxation_time:.4f}; no published reference for blockage 0.2"
 
@@ -189,7 +225,7 @@ def _stack_error(sim, stiffnesses):
 
 
 def dem_time_step(stack_height, alpha):
-    def run(factor, quick):
+    def run(factor, quick, operator):
         """A stack of equal discs on the floor, local damping alpha, dt = factor x dt_crit, 4000 steps (quick
         1000). With damping the measure is the static overlaps. Without there is no static state: stability only,
         and the detail gives the peak overlap of the floor contact over the run relative to its static value
@@ -210,7 +246,7 @@ def dem_time_step(stack_height, alpha):
     return run
 
 
-def dem_stiffness_ratio(ratio, quick):
+def dem_stiffness_ratio(ratio, quick, operator):
     """Four discs on the floor alternating a stiff (1e6 N/m/m) and a soft (1e6 / ratio) material, dt = 0.1
     dt_crit (of the stiff contacts), run for 40 periods of the softest contact (quick too: it is cheap)."""
     soft = STIFF / ratio
@@ -226,7 +262,7 @@ def dem_stiffness_ratio(ratio, quick):
     return sim, _stack_error(sim, ks), "static overlaps n m g / k"
 
 
-def dense_pile(count, quick):
+def dense_pile(count, quick, operator):
     """``count`` discs (r = 1 cm, m from 2500 kg/m^3) on a square grid 2.2 r apart in a closed box, gravity,
     local damping 0.3, dt = 0.1 dt_crit, 1000 steps (quick 100): the lowest rows fall onto the floor."""
     side = int(round(math.sqrt(count)))
@@ -247,19 +283,19 @@ def dense_pile(count, quick):
 
 
 # --------------------------------------------------------------------------------------------- coupled rows
-def settling_density_ratio(ratio, quick):
+def settling_density_ratio(ratio, quick, operator):
     """The settling disc (d = 10 cells) with density ratio ``ratio`` and gravity rescaled so that Faxen's
     terminal Re stays 1; 10 Stokes relaxation times (quick too: d = 10 is cheap)."""
     from hybrid2d_imb_noble.cases import SETTLING, settling_scene, settling_terminal_velocity
 
     case = dict(SETTLING, density_ratio=ratio)
-    sim = _simulation(settling_scene(10, case=case, relaxation_times=10.0).evolve(outputs=()))
+    sim = _simulation(settling_scene(10, case=case, relaxation_times=10.0).evolve(outputs=()), operator)
     sim.advance(sim.total_steps)
     speed = -sim.particles.state()["velocity"][0, 1]
     return sim, abs(speed / settling_terminal_velocity(case) - 1), "Faxen (1946)"
 
 
-def channel_with_disc(where, quick):
+def channel_with_disc(where, quick, operator):
     """A 200 x 40 lattice channel (dx = 1 mm, water, tau = 0.8): parabolic Zou-He inlet of u_max = 0.05
     (lattice), Zou-He pressure outlet, bounce-back walls, and a fixed imb_noble disc of d = 10 cells touching the
     ``where`` boundary ("inlet": centre 5 cells from the west side; "wall": 5 cells above the south wall), from
@@ -280,14 +316,14 @@ def channel_with_disc(where, quick):
                   run=Run(steps=1000 if quick else 20000),
                   fluid=Fluid(density=rho, viscosity=nu, dx=dx, tau=tau, boundaries=boundaries),
                   particles=Particles(discs=(disc,), materials=(SOFT,), gravity=(0.0, 0.0)), coupling=Coupling())
-    sim = _simulation(scene)
+    sim = _simulation(scene, operator)
     parabolic_start(sim.fluid, u_max)
     sim.advance(sim.total_steps)
     flux = [float((rho_c * ux).sum()) for rho_c, ux, _ in (sim.fluid.lattice_moments(np.s_[:, i]) for i in (20, 180))]
     return sim, abs(flux[0] / flux[1] - 1), "mass conservation"
 
 
-def disc_on_floor(ratio, quick):
+def disc_on_floor(ratio, quick, operator):
     """A disc (d = 10 cells, density ratio ``ratio``) released touching the floor of the settling box: it must
     stay on the floor. Measure: final speed over Faxen's terminal speed of the same disc. 1000 steps (quick 200)."""
     from hybrid2d_imb_noble.cases import SETTLING, settling_scene, settling_terminal_velocity
@@ -296,14 +332,15 @@ def disc_on_floor(ratio, quick):
     scene = settling_scene(10, case=case).evolve(outputs=(), run=Run(steps=200 if quick else 1000))
     contact = Material("default", 1e4, 5e3, 30.0, restitution=0.5)  # DEM sub-cycled; submerged-weight overlap 1e-3 d
     scene = scene.evolve(particles=attrs.evolve(scene.particles, materials=(contact,)))
-    sim = _simulation(scene)
+    sim = _simulation(scene, operator)
     sim.advance(sim.total_steps)
     speed = float(np.hypot(*sim.particles.state()["velocity"][0]))
     return sim, speed / settling_terminal_velocity(case), "at rest on the floor"
 
 
-BGK_REMEDY = ("a collision operator with free bulk/ghost relaxation (TRT with magic parameter 1/4, MRT, or an "
-              "entropic/regularised BGK) or a finer lattice at the same Re (tau grows with N in diffusive scaling)")
+BGK_REMEDY = ("a collision operator with free relaxation of the non-hydrodynamic moments (the lbm_trt and lbm_mrt "
+              "lines of this row where that plugin is installed; for a high-Re wake MRT with the Smagorinsky model, "
+              "lbm_mrt+smagorinsky) or a finer lattice at the same Re (tau grows with N in diffusive scaling)")
 
 STACK_REMEDY = ("dt below the stack's highest frequency: 2 / omega_max = 0.618 dt_crit for two equal discs on a "
                 "floor (dem_linear's dt_crit = 2 sqrt(m_min / k_max) is the single-contact limit; its default "
@@ -319,7 +356,8 @@ ROWS = [
     Row("mach", "fluid", "Taylor-Green 32^2, tau = 0.8", "Mach", (0.05, 0.1, 0.2, 0.25, 0.3), (0.05, 0.3),
         taylor_green_mach, "amplitude error", 0.01,
         "a smaller lattice velocity (finer dt): the BGK error grows as Ma^2; Ma > 0.3 is refused by the scene"),
-    Row("cylinder_reynolds", "fluid", "Thesis channel, cylinder d = 20 cells", "Re", (100, 200, 400, 1000), (1000,),
+    Row("cylinder_reynolds", "fluid", "Thesis channel, cylinder d = 20 cells, u_max = 0.05", "Re",
+        (100, 200, 500, 1000), (1000,),
         cylinder_reynolds, "", math.inf, BGK_REMEDY + "; a sponge or convective outflow instead of the Zou-He "
                                                       "pressure outlet for the vortices leaving the domain"),
     Row("dt_single_contact", "particles", "One disc resting on the floor, local damping 0.5", "dt / dt_crit",
@@ -350,33 +388,42 @@ ROWS = [
 ROW_BY_NAME = {row.name: row for row in ROWS}
 
 
-def stability_matrix(*, quick: bool = False, rows=None, log=print):
-    """Run every cell; returns an xarray.Dataset with dims (row, column)."""
+def stability_matrix(*, quick: bool = False, rows=None, operators=None, log=print):
+    """Run every cell; returns an xarray.Dataset with dims (row, operator, column). ``operators``: label ->
+    (fluid component, options), default :func:`fluid_operators`; the particle rows fill only operator "none"."""
     import xarray as xr
 
     selected = [ROW_BY_NAME[name] for name in (rows or ROW_BY_NAME)]
+    operators = fluid_operators() if operators is None else operators
+    labels = list(operators) + [NO_FLUID]
     columns = max(len(r.quick if quick else r.values) for r in selected)
-    shape = (len(selected), columns)
+    shape = (len(selected), len(labels), columns)
     outcome = np.full(shape, "", dtype=object)
     detail = np.full(shape, "", dtype=object)
     value = np.full(shape, "", dtype=object)
     step = np.full(shape, -1, dtype=np.int64)
     wall = np.full(shape, np.nan)
     for i, row in enumerate(selected):
-        for j, v in enumerate(row.quick if quick else row.values):
-            cell = run_cell(row, v, quick)
-            outcome[i, j], detail[i, j], value[i, j] = cell.outcome, cell.detail, f"{v:g}" if not isinstance(v, str) \
-                else v
-            step[i, j], wall[i, j] = cell.step, cell.wall_time
-            log(f"{row.name:18s} {value[i, j]:>8s} {cell.outcome:10s} {cell.wall_time:7.1f} s  {cell.detail[:90]}")
-    dims = ("row", "column")
+        for k, label in enumerate(labels):
+            if row.uses_fluid == (label == NO_FLUID):
+                continue
+            for j, v in enumerate(row.quick if quick else row.values):
+                cell = run_cell(row, v, quick, operators.get(label))
+                text = v if isinstance(v, str) else f"{v:g}"
+                outcome[i, k, j], detail[i, k, j], value[i, k, j] = cell.outcome, cell.detail, text
+                step[i, k, j], wall[i, k, j] = cell.step, cell.wall_time
+                log(f"{row.name:18s} {label:20s} {text:>8s} {cell.outcome:10s} {cell.wall_time:7.1f} s  "
+                    f"{cell.detail[:80]}")
+    dims = ("row", "operator", "column")
     ds = xr.Dataset({"value": (dims, value.astype(str)), "outcome": (dims, outcome.astype(str)),
                      "detail": (dims, detail.astype(str)), "step": (dims, step, {"long_name": "step of divergence"}),
                      "wall_time": (dims, wall, {"units": "s"})},
-                    coords={"row": [r.name for r in selected], "column": np.arange(columns)})
+                    coords={"row": [r.name for r in selected], "operator": labels, "column": np.arange(columns)})
     for name in ("group", "title", "parameter", "accuracy", "remedy"):
         ds[name] = (("row",), np.array([getattr(r, name) for r in selected], dtype=str))
     ds["tolerance"] = (("row",), np.array([r.tolerance for r in selected]))
+    ds["operator_options"] = (("operator",), np.array([repr(operators[label]) if label in operators else ""
+                                                       for label in labels], dtype=str))
     ds.attrs["mode"] = "quick mode" if quick else "default mode"
     return ds
 
@@ -389,12 +436,13 @@ def merge(previous: str, new):
         old = old.load()
     kept = [r for r in old.row.values if r not in set(new.row.values)]
     columns = max(old.sizes["column"], new.sizes["column"])
+    labels = list(dict.fromkeys(list(old.operator.values) + list(new.operator.values)))
 
     def pad(ds):
-        return ds.reindex(column=np.arange(columns), fill_value={"value": "", "outcome": "", "detail": "",
-                                                                 "step": -1, "wall_time": np.nan})
+        fill = {"value": "", "outcome": "", "detail": "", "step": -1, "wall_time": np.nan, "operator_options": ""}
+        return ds.reindex(column=np.arange(columns), operator=labels, fill_value=fill)
 
-    both = xr.concat([pad(old.sel(row=kept)), pad(new)], dim="row", data_vars="all")
+    both = xr.concat([pad(old.sel(row=kept)), pad(new)], dim="row", data_vars="minimal")
     order = [r.name for r in ROWS if r.name in set(both.row.values)]
     both = both.sel(row=order)
     base = str(old.attrs.get("mode", "default"))
@@ -417,32 +465,42 @@ def markdown(ds) -> str:
         out += [f"## {group.capitalize()}", ""]
         for name in names:
             r = ds.sel(row=name)
+            with_operator = group != "particles"
             out += [f"### {r.title.values} (`{name}`)", "",
                     f"Parameter: {r.parameter.values}. " + (f"Accurate: {r.accuracy.values} <= {float(r.tolerance):g}."
                                                            if np.isfinite(r.tolerance) else "Stability only."),
-                    "", f"| {r.parameter.values} | outcome | step | detail | wall [s] |", "|---|---|---|---|---|"]
+                    "", f"| {r.parameter.values} |" + (" operator |" if with_operator else "")
+                    + " outcome | step | detail | wall [s] |", "|---|" + ("---|" if with_operator else "")
+                    + "---|---|---|---|"]
             failed = False
             for j in r.column.values:
-                outcome = str(r.outcome.values[j])
-                if not outcome:
-                    continue
-                failed |= outcome in ("diverged", "silent NaN") or (outcome == "completes"
-                                                                    and np.isfinite(r.tolerance))
-                step = int(r.step.values[j])
-                detail = str(r.detail.values[j]).replace("|", "/")
-                out.append(f"| {r.value.values[j]} | {MARK[outcome]} | {step if step >= 0 else ''} | {detail} | "
-                           f"{float(r.wall_time.values[j]):.1f} |")
+                for label in r.operator.values:
+                    cell = r.sel(operator=label)
+                    outcome = str(cell.outcome.values[j])
+                    if not outcome:
+                        continue
+                    failed |= label == "lbm_bgk" and (outcome in ("diverged", "silent NaN") or (
+                        outcome == "completes" and np.isfinite(r.tolerance)))
+                    step = int(cell.step.values[j])
+                    detail = str(cell.detail.values[j]).replace("|", "/")
+                    out.append(f"| {cell.value.values[j]} |" + (f" {label} |" if with_operator else "")
+                               + f" {MARK[outcome]} | {step if step >= 0 else ''} | {detail} | "
+                               f"{float(cell.wall_time.values[j]):.1f} |")
             if failed and str(r.remedy.values):
                 out += ["", f"What would make the failing cells pass: {r.remedy.values}."]
             out.append("")
+    variants = [f"`{label}` = {ds.operator_options.sel(operator=label).values}" for label in ds.operator.values
+                if label in OPERATOR_VARIANTS]
+    if variants:
+        out += ["Operator variants: " + "; ".join(variants) + " (component, options).", ""]
     return "\n".join(out)
 
 
 INTRO = """# Stability on hard cases
 
-Generated by `{command}` ({mode}, {minutes:.1f} minutes; do not edit by hand; the full run of every row
-took 18.8 minutes on the shared 2-core machine). Every row is a hard case swept
-over one parameter; every cell ran through the scheduler with its divergence guard (`check_state` of each solver
+Generated by `{command}` ({mode}, {minutes:.1f} minutes; do not edit by hand). Every row is a hard case swept
+over one parameter, the fluid and coupled rows with every fluid operator installed (each fluid component with its
+default options, and the named variants listed at the end); every cell ran through the scheduler with its divergence guard (`check_state` of each solver
 every `run.check_every` steps). Outcomes: **accurate** (completed, and the row's measure is within its tolerance
 of the reference named in the row), **completes** (completed with a finite state, not within tolerance or no
 reference), **diverged** (stopped by the DivergenceError at the step given), **refused** (SceneError before the
@@ -459,8 +517,11 @@ def main(args, command: str = "hybrid2d stability") -> int:
     unknown = sorted(set(args.rows or ()) - set(ROW_BY_NAME))
     if unknown:
         raise SceneError("--rows", unknown, f"unknown row; known: {', '.join(ROW_BY_NAME)}")
+    from .bench import only
+
+    operators = only(fluid_operators(), args.operators)
     started = time.perf_counter()
-    ds = stability_matrix(quick=args.quick, rows=args.rows)
+    ds = stability_matrix(quick=args.quick, rows=args.rows, operators=operators)
     if args.update:
         ds = merge(args.update, ds)
     ds.to_netcdf(args.output)
@@ -469,6 +530,7 @@ def main(args, command: str = "hybrid2d stability") -> int:
         from pathlib import Path
 
         arguments = " --quick" * args.quick + (f" --rows {' '.join(args.rows)}" if args.rows else "") + (
+            f" --operators {' '.join(args.operators)}" if args.operators else "") + (
             f" --update {args.update}" if args.update else "")
         intro = INTRO.format(command=f"{command}{arguments} --docs {args.docs}", mode=ds.attrs["mode"],
                              minutes=(time.perf_counter() - started) / 60)

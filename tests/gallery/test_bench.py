@@ -20,8 +20,9 @@ pytestmark = pytest.mark.validation
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    code = main(["bench", "--quick", "--cases", "poiseuille", "taylor_green", "contact_duration", "-o",
-                 str(out / "bench.nc"), "--docs", str(out)])
+    # BGK only: the other operators' ladders are the same code path (test_operators_are_discovered_...)
+    code = main(["bench", "--quick", "--cases", "poiseuille", "taylor_green", "contact_duration", "--operators",
+                 "lbm_bgk", "-o", str(out / "bench.nc"), "--docs", str(out)])
     assert code == 0
     return out, xr.open_dataset(out / "bench.nc")
 
@@ -31,10 +32,12 @@ def test_dataset_dims_and_variables(quick):
     assert ds.error.dims == ("case", "resolution", "precision", "operator")
     assert list(ds.case.values) == ["poiseuille", "taylor_green", "contact_duration"]
     assert "lbm_bgk" in ds.operator.values and bench.NO_FLUID in ds.operator.values
-    for name in ("wall_time", "throughput", "memory", "steps", "status"):
+    for name in bench.MEASURED + ("status",):
         assert name in ds
+    assert int(ds.attrs["threads"]) >= 1
     fluid = ds.sel(case="poiseuille", operator="lbm_bgk")
     assert (fluid.status.values == "ok").all() and (fluid.wall_time > 0).all() and (fluid.memory > 0).all()
+    assert (fluid.cpu_time > 0).all()
 
 
 def test_fluid_cases_converge_at_second_order(quick):
@@ -96,3 +99,11 @@ def test_operators_are_discovered_through_the_registry():
     assert operators["lbm_bgk"] == ("float64", "float32")
     assert operators["fake_trt"] == ("float64", "float32")
     assert operators["fake_mrt"] == ("float64",)
+
+
+@pytest.mark.parametrize("command", ["bench", "stability"])
+def test_an_unknown_operator_is_refused_naming_the_installed_ones(command, capsys):
+    """Exit status 2 (bad input) and one line naming the option, the value and what is installed."""
+    assert main([command, "--quick", "--operators", "lbm_nonesuch", "-o", "unused.nc"]) == 2
+    message = capsys.readouterr().err
+    assert "--operators" in message and "lbm_nonesuch" in message and "lbm_bgk" in message

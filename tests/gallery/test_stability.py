@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hybrid2d_core import DivergenceError, Simulation
-from hybrid2d_core.stability import ROW_BY_NAME, ROWS, run_cell
+from hybrid2d_core.stability import ROW_BY_NAME, ROWS, fluid_operators, run_cell
 
 pytestmark = pytest.mark.validation
 
@@ -22,7 +22,7 @@ EXPECTED = {
     "tau_cavity": {0.5001: "diverged", round(ROW_BY_NAME["tau_cavity"].quick[1], 12): "completes"},
     # Ma^2 compressibility error: 0.6 % at Ma 0.05 (the lattice error), 2 % at Ma 0.3.
     "mach": {0.05: "accurate", 0.3: "completes"},
-    # tau = 0.506 at d = 20, Re = 1000: BGK is unstable in the wake (Mach guard fires).
+    # tau = 0.503 at d = 20, Re = 1000 (u_max = 0.05): BGK is unstable beside the cylinder (Mach guard fires).
     "cylinder_reynolds": {1000: "diverged"},
     # Over-critical with Cundall damping: bounded (the damping removes the energy the leapfrog injects) but wrong.
     "dt_single_contact": {0.1: "accurate", 1.5: "completes"},
@@ -74,10 +74,42 @@ def test_disc_touching_the_inlet_is_refused_or_runs():
     assert "Zou-He side" in cell.detail and "cell (x=0," in cell.detail
 
 
+def test_mrt_with_smagorinsky_runs_the_cylinder_where_bgk_diverges():
+    """The cylinder row's quick cell (Re = 1000, tau = 0.503) with the other operators: BGK diverges (above), MRT
+    with the Smagorinsky model (C_s = 0.1, s_q = 1.2: docs/validation/lbm_mrt.md) completes its 1500 steps. No
+    operator ends in a silent NaN."""
+    row = ROW_BY_NAME["cylinder_reynolds"]
+    operators = fluid_operators()
+    if "lbm_mrt+smagorinsky" not in operators:
+        pytest.skip("the lbm_mrt plugin is not installed")
+    for label, operator in operators.items():
+        cell = run_cell(row, 1000, True, operator)
+        assert cell.outcome != "silent NaN", (label, cell)
+        if label == "lbm_mrt+smagorinsky":
+            assert cell.outcome == "completes", cell
+
+
+def test_the_matrix_has_an_operator_axis_and_the_table_names_each_operator():
+    """Fluid rows are swept over every operator given, particle rows only under "none"; the Markdown table has a
+    line per (value, operator)."""
+    from hybrid2d_core.stability import markdown, stability_matrix
+
+    operators = {"lbm_bgk": ("lbm_bgk", {}), "bgk_tau_free": ("lbm_bgk", {})}
+    ds = stability_matrix(quick=True, rows=["mach", "stiffness_ratio"], operators=operators, log=lambda line: None)
+    assert ds.outcome.dims == ("row", "operator", "column")
+    assert list(ds.operator.values) == ["lbm_bgk", "bgk_tau_free", "none"]
+    assert (ds.outcome.sel(row="mach", operator="none") == "").all()
+    assert (ds.outcome.sel(row="stiffness_ratio", operator="lbm_bgk") == "").all()
+    # the same solver under two labels gives the same outcome in every cell
+    assert (ds.outcome.sel(row="mach", operator="lbm_bgk") == ds.outcome.sel(row="mach", operator="bgk_tau_free")).all()
+    table = markdown(ds)
+    assert "| 0.3 | bgk_tau_free |" in table and "| 0.3 | lbm_bgk |" in table
+
+
 def _nan_scene():
     from hybrid2d_core.stability import taylor_green_tau
 
-    sim, _, _ = taylor_green_tau(0.8, True)
+    sim, _, _ = taylor_green_tau(0.8, True, ("lbm_bgk", {}))
     return sim
 
 

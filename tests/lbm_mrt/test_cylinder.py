@@ -15,8 +15,6 @@ from hybrid2d_core import BoundarySpec, DivergenceError, Domain, Fluid, Run, Sce
 from hybrid2d_lbm_bgk.cases import thesis_channel
 from tests.lbm_bgk.test_benchmarks_flow import strouhal
 
-from .test_validation import with_solver
-
 pytestmark = [pytest.mark.validation, pytest.mark.full, pytest.mark.filterwarnings("ignore:.*Mach")]
 
 #: Steps of the thesis channel runs: 1.3 flow-through times at the mean inlet speed 2/3 u_max.
@@ -28,7 +26,7 @@ MRT_HIGH_RE = {"smagorinsky": 0.1, "s_q": 1.2}  # C_s = 0.1: Yu, Girimaji & Luo 
 def thesis_cylinder_lift(reynolds, solver, steps=CHANNEL_STEPS, every=100, **options):
     """Run the thesis channel at u_max = 0.05 from rest, with a uniform transverse 1e-4 u_max seed that breaks the
     symmetry, for ``steps``; the lift [N/m] every ``every`` steps."""
-    sim = Simulation(with_solver(thesis_channel(reynolds, u_max=U_MAX), solver, **options))
+    sim = Simulation(thesis_channel(reynolds, u_max=U_MAX).with_fluid_solver(solver, **options))
     sim.fluid.set_equilibrium(None, (0.0, 1e-4 * U_MAX))
     lift = []
     for _ in range(steps // every):
@@ -76,7 +74,7 @@ def test_strouhal_at_re_200_against_published_2d_computations():
     0.192 (Liu, Zheng & Sung 1998), 0.20 (Braza, Chassaing & Ha Minh 1986), 0.196-0.197 (Linnick & Fasel 2005;
     Henderson 1995 fit). Rows of cylinders 12 d apart (blockage 1/12) raise St by about 2 % over the unconfined value,
     the d = 20 staircase disc and the subgrid model shift it by a few %: band 0.185-0.21."""
-    sim = Simulation(with_solver(unconfined_cylinder(200), "lbm_mrt", **MRT_HIGH_RE))
+    sim = Simulation(unconfined_cylinder(200).with_fluid_solver("lbm_mrt", **MRT_HIGH_RE))
     sim.fluid.set_equilibrium(None, (0.0, 1e-4 * 0.05))  # from rest, with a transverse seed for the shedding
     sim.advance(30_000)  # two passes through the domain at U; shedding settled
     every, lift = 20, []

@@ -7,7 +7,6 @@
   replaces ``Simulation`` in those modules by one that swaps the solver (reuse, not copies).
 """
 
-import attrs
 import numpy as np
 import pytest
 
@@ -24,17 +23,11 @@ OPERATORS = ["lbm_trt", "lbm_mrt"]
 WALLS_SN = ("bounce_back", {"sides": ["south", "north"]})
 
 
-def with_solver(scene, solver, **options):
-    """The scene with its fluid solved by ``solver`` (its other fluid options kept, ``options`` added)."""
-    fluid = attrs.evolve(scene.fluid, solver=solver, options={**scene.fluid.options, **options})
-    return scene.evolve(fluid=fluid)
-
-
 @pytest.fixture(params=OPERATORS)
 def operator(request, monkeypatch):
     """Run the lbm_bgk and imb_noble validation functions with TRT or MRT (default options)."""
     def simulation(scene, registry=None):
-        return Simulation(with_solver(scene, request.param), registry)
+        return Simulation(scene.with_fluid_solver(request.param), registry)
 
     for module in (bgk_validation, bgk_flows, bgk_solver, imb_validation):
         monkeypatch.setattr(module, "Simulation", simulation)
@@ -122,7 +115,7 @@ def test_mrt_couette_is_exact_with_s_e_equal_to_s_nu_and_off_by_mach_squared_oth
 def test_trt_couette(monkeypatch):
     """lbm_bgk's Couette test (exact to round-off, 1e-13 U) with TRT (20 s: it runs through the scheduler)."""
     monkeypatch.setattr(bgk_validation, "Simulation", lambda scene, registry=None: Simulation(
-        with_solver(scene, "lbm_trt"), registry))
+        scene.with_fluid_solver("lbm_trt"), registry))
     bgk_validation.test_couette_is_exact_to_round_off()
 
 
@@ -183,7 +176,7 @@ def coupled_pair(monkeypatch, solver, measure):
     values = []
     for name in ("lbm_bgk", solver):
         monkeypatch.setattr(imb_validation, "Simulation", lambda scene, registry=None, name=name: Simulation(
-            with_solver(scene, name), registry))
+            scene.with_fluid_solver(name), registry))
         values.append(measure())
     return values
 
