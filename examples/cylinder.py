@@ -7,12 +7,16 @@ at three sections) and one figure examples/output/cylinder.png (vorticity behind
 and prints Cd, the recirculation length L/d and, where the wake sheds, the Strouhal number.
 
     python examples/cylinder.py            # thesis resolution, 40000 steps per Re; Re 100 see below (long)
-    python examples/cylinder.py --quick    # Re 5, 25, 45 on 300 x 60 cells, 12000 steps each
+    python examples/cylinder.py --quick    # 300 x 60 cells: Re 5, 25, 45 (12000 steps), Re 100 (16000, MRT)
 
 Re = 100 runs on twice the thesis's lattice (1000 x 200, d = 40) with u_max = 0.05, the same tau = 0.56: with the
 thesis's u_max = 0.1 the start-up transient exceeds Mach 0.3 beside the cylinder around step 1800 (measured
-0.30-0.34 from rest, half and full parabolic starts) and the core's divergence guard stops the run; coarser
-lattices need tau -> 1/2. --quick therefore leaves Re = 100 out.
+0.30-0.34 from rest, half and full parabolic starts) and the core's divergence guard stops the run. On the quick
+300 x 60 lattice (d = 12) u_max = 0.05 gives tau = 0.518, where BGK stops with the divergence error at the inlet
+corner within 200 steps (measured): --quick runs Re = 100 with the MRT fluid of the lbm_mrt plugin (s_q = 1.2,
+docs/lbm_mrt.md) instead. Both start from the inlet parabola with a small transverse bump behind the cylinder
+(0.1 u_max, Gaussian of width d), which starts the shedding within a few thousand steps instead of waiting for
+round-off to grow.
 """
 
 from __future__ import annotations
@@ -43,14 +47,29 @@ def strouhal(lift, dt, diameter, speed):
     return diameter / (np.diff(times).mean() * speed)
 
 
-def run(reynolds, scale, steps, u_max=0.1):
+def start_with_a_wake_bump(fluid, u_max, scale):
+    """The inlet parabola everywhere plus a transverse bump 0.1 u_max exp(-r^2 / d^2) centred 1.5 d behind the
+    cylinder: it breaks the symmetry so that an unstable wake starts shedding at once (it decays in a stable one)."""
+    parabolic_start(fluid, u_max)
+    ux = fluid.fields()["velocity_x"]
+    x, y = np.meshgrid(*fluid.cell_centres())
+    d = 20 * scale
+    uy = 0.1 * u_max * np.exp(-((x - 50 * scale - 1.5 * d) ** 2 + (y - 50 * scale) ** 2) / d ** 2)
+    fluid.set_equilibrium(None, np.stack([ux, uy]))
+
+
+def run(reynolds, scale, steps, u_max=0.1, solver="lbm_bgk", options=None):
     nx = int(500 * scale)
     sample = 10
     outputs = [OutputSpec("fields", every=steps),
                OutputSpec("obstacle_forces", every=sample),
                OutputSpec("mass_flux", every=steps // 4, options={"x": [25.0 * scale, nx / 2, nx - 25.0 * scale]})]
-    sim = Simulation(thesis_channel(reynolds, scale=scale, u_max=u_max, steps=steps, outputs=outputs))
-    parabolic_start(sim.fluid, u_max)
+    scene = thesis_channel(reynolds, scale=scale, u_max=u_max, steps=steps, outputs=outputs)
+    sim = Simulation(scene.with_fluid_solver(solver, **(options or {})))
+    if reynolds >= 100:
+        start_with_a_wake_bump(sim.fluid, u_max, scale)
+    else:
+        parabolic_start(sim.fluid, u_max)
     results = sim.run(output=OUTPUT / f"cylinder_Re{reynolds:g}.nc", progress=False)
     forces = results["obstacle_forces"]
     late = forces.time > forces.time[-1] / 2
@@ -59,7 +78,7 @@ def run(reynolds, scale, steps, u_max=0.1):
     st = strouhal(lift, sample * sim.fluid.dt, 20 * scale, u_max)
     length = recirculation_length(sim.fluid, (50 * scale, 50 * scale), 10 * scale) / (20 * scale)
     flux = results["mass_flux"].mass_flux.isel(time=-1).values
-    print(f"Re {reynolds:>3g}: tau {sim.fluid.tau:.4f}, Cd {cd:.3f}, L/d {length:.3f}, "
+    print(f"Re {reynolds:>3g} ({solver}): tau {sim.fluid.tau:.4f}, Cd {cd:.3f}, L/d {length:.3f}, "
           f"St {'-' if st is None else f'{st:.4f}'}, mass flux spread {np.ptp(flux) / flux.mean():.2e}")
     return results["fields"].isel(time=-1)
 
@@ -67,11 +86,12 @@ def run(reynolds, scale, steps, u_max=0.1):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true",
-                        help="Re < 100 only, 300 x 60 cells, 12000 steps")
+                        help="300 x 60 cells: Re < 100 12000 steps, Re 100 16000 steps with MRT")
     parser.add_argument("--reynolds", type=float, nargs="+", default=REYNOLDS, help="subset of Re to run")
     args = parser.parse_args(argv)
     if args.quick:
-        settings = {re: (0.6, 12000) for re in args.reynolds if re < 100}
+        settings = {re: (0.6, 16000, 0.05, "lbm_mrt", {"s_q": 1.2}) if re >= 100 else (0.6, 12000)
+                    for re in args.reynolds}
     else:
         settings = {re: (2.0, 120000, 0.05) if re >= 100 else (1.0, 40000) for re in args.reynolds}
     warnings.filterwarnings("ignore", message=".*Mach")  # u_max = 0.1 is Ma 0.17: the thesis's choice

@@ -338,9 +338,21 @@ def disc_on_floor(ratio, quick, operator):
     return sim, speed / settling_terminal_velocity(case), "at rest on the floor"
 
 
-BGK_REMEDY = ("a collision operator with free relaxation of the non-hydrodynamic moments (the lbm_trt and lbm_mrt "
-              "lines of this row where that plugin is installed; for a high-Re wake MRT with the Smagorinsky model, "
-              "lbm_mrt+smagorinsky) or a finer lattice at the same Re (tau grows with N in diffusive scaling)")
+TAYLOR_GREEN_REMEDY = (
+    "at tau = 2, TRT or MRT (their own odd-moment rate does not carry BGK's first-order start-up error: 0.3 % "
+    "measured); near tau = 1/2 a finer lattice (tau grows with N in diffusive scaling), since TRT and MRT with "
+    "Lambda = 3/16 relax the odd moments at omega- = 1 / (1/2 + Lambda / (tau - 1/2)) -> 0 and diverge there, and "
+    "the Smagorinsky model completes "
+    "but its eddy viscosity costs 6 % of the amplitude")
+CAVITY_REMEDY = (
+    "at Ghia's Re = 1000 (tau = 0.519) every operator completes but 64^2 is too coarse: a finer lattice (256^2 is "
+    "accurate, tests/lbm_bgk); at tau <= 0.501 (Re >= 1.9e4) only MRT with the Smagorinsky model completes, an "
+    "under-resolved large-eddy simulation with no reference")
+CYLINDER_REMEDY = (
+    "MRT with the Smagorinsky model (lbm_mrt+smagorinsky) completes every Re of the row; started from rest the "
+    "Zou-He inlet's impulse makes BGK diverge at the inlet corner even at Re = 100 (started from the inlet parabola "
+    "it completes: examples/cylinder.py); TRT and MRT with Lambda = 3/16 diverge at the Zou-He pressure outlet as "
+    "the vortices leave, where a sponge or convective outflow would help")
 
 STACK_REMEDY = ("dt below the stack's highest frequency: 2 / omega_max = 0.618 dt_crit for two equal discs on a "
                 "floor (dem_linear's dt_crit = 2 sqrt(m_min / k_max) is the single-contact limit; its default "
@@ -349,17 +361,15 @@ STACK_REMEDY = ("dt below the stack's highest frequency: 2 / omega_max = 0.618 d
 ROWS = [
     Row("tau_taylor_green", "fluid", "Taylor-Green 32^2, u0 = 0.05", "tau",
         (0.5001, 0.501, 0.51, 0.55, 0.6, 0.8, 1.0, 1.5, 2.0), (0.5001, 0.8, 2.0), taylor_green_tau,
-        "amplitude error", 0.01, BGK_REMEDY),
+        "amplitude error", 0.01, TAYLOR_GREEN_REMEDY),
     Row("tau_cavity", "fluid", "Lid-driven cavity 64^2, lid 0.1", "tau",
         (0.5001, 0.501, CAVITY_TAU[1000], 0.55, CAVITY_TAU[100], 1.0, 2.0), (0.5001, CAVITY_TAU[100]),
-        cavity_tau, "max |u/U - u_Ghia|", 0.02, BGK_REMEDY),
+        cavity_tau, "max |u/U - u_Ghia|", 0.02, CAVITY_REMEDY),
     Row("mach", "fluid", "Taylor-Green 32^2, tau = 0.8", "Mach", (0.05, 0.1, 0.2, 0.25, 0.3), (0.05, 0.3),
         taylor_green_mach, "amplitude error", 0.01,
         "a smaller lattice velocity (finer dt): the BGK error grows as Ma^2; Ma > 0.3 is refused by the scene"),
-    Row("cylinder_reynolds", "fluid", "Thesis channel, cylinder d = 20 cells, u_max = 0.05", "Re",
-        (100, 200, 500, 1000), (1000,),
-        cylinder_reynolds, "", math.inf, BGK_REMEDY + "; a sponge or convective outflow instead of the Zou-He "
-                                                      "pressure outlet for the vortices leaving the domain"),
+    Row("cylinder_reynolds", "fluid", "Thesis channel, cylinder d = 20 cells, u_max = 0.05, from rest", "Re",
+        (100, 200, 500, 1000), (1000,), cylinder_reynolds, "", math.inf, CYLINDER_REMEDY),
     Row("dt_single_contact", "particles", "One disc resting on the floor, local damping 0.5", "dt / dt_crit",
         (0.05, 0.1, 0.5, 0.9, 1.0, 1.1, 1.5), (0.1, 1.5), dem_time_step(1, 0.5), "overlap error", 0.01,
         "dt <= dt_crit (the scene refuses more)"),

@@ -46,10 +46,12 @@ def test_mrt_smagorinsky_completes_the_thesis_cylinder_at_high_reynolds(reynolds
     assert np.ptp(late) > 0.1 * 0.5 * U_MAX**2 * 20, np.ptp(late)
 
 
-def test_bgk_stops_with_the_divergence_error_at_re_1000():
-    """BGK at tau = 0.503 on the same scene: the core's guard stops it (NaN or Mach > 0.3) before the end."""
+@pytest.mark.parametrize("reynolds", [200, 500, 1000])
+def test_bgk_stops_with_the_divergence_error(reynolds):
+    """BGK on the same scene (tau = 0.515, 0.506, 0.503): the core's guard stops it (NaN or Mach > 0.3) before the
+    end (measured: within the first 200 steps, at the inlet corner or beside the cylinder)."""
     with pytest.raises(DivergenceError):
-        thesis_cylinder_lift(1000, "lbm_bgk")
+        thesis_cylinder_lift(reynolds, "lbm_bgk")
 
 
 def unconfined_cylinder(reynolds, cells_per_diameter=20, speed=0.05, width=12, length=32):
