@@ -77,7 +77,10 @@ def test_strouhal_at_re_200_against_published_2d_computations():
     Henderson 1995 fit). Rows of cylinders 12 d apart (blockage 1/12) raise St by about 2 % over the unconfined value,
     the d = 20 staircase disc and the subgrid model shift it by a few %: band 0.185-0.21."""
     sim = Simulation(unconfined_cylinder(200).with_fluid_solver("lbm_mrt", **MRT_HIGH_RE))
-    sim.fluid.set_equilibrium(None, (0.0, 1e-4 * 0.05))  # from rest, with a transverse seed for the shedding
+    # Impulsive start: the uniform stream everywhere (at rest in the disc), with a transverse seed of 1 % for the
+    # shedding. Started from rest instead, the inlet's impulse rang the acoustic modes of this long channel between
+    # its Zou-He ends and the lift had no clean peak (FFT: 0.036-0.25; zero crossings gave St = 0.304, measured).
+    sim.fluid.set_equilibrium(None, (0.05, 1e-2 * 0.05))
     sim.advance(30_000)  # two passes through the domain at U; shedding settled
     every, lift = 20, []
     for _ in range(20_000 // every):  # ten periods at St = 0.2
