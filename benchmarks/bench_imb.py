@@ -91,25 +91,26 @@ def pieces(sim: Simulation, repeats: int) -> list[tuple[str, str, float]]:
     radius = coupler.units.to_lattice(np.asarray(state["radius"], dtype=float), "length")
     m = coupler.cell_map
     space = imb_coupler.Workspace()
-    f_pre, f_post, rho, u = fluid.coupled_populations()
-    f_out, entry_force = np.empty_like(f_post), np.empty((m.disc.size, 2))
-    c, w, opposite = (np.asarray(a, dtype=dtype) for a, dtype in ((fluid.lattice_velocities, float),
-                                                                   (fluid.lattice_weights, float),
-                                                                   (fluid.opposite, np.int64)))
+    n = m.cells.size
+    weight, solid_velocity = np.empty(n), np.empty((2, n))
+    tau = float(fluid.relaxation_time)
+    imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity, coupler._disc_spin,
+                              tau, imb_kernels.WEIGHT_NOBLE, weight, solid_velocity)
+    exchange = np.ascontiguousarray(fluid.coupled_exchange())
     calls = [
         ("build_cell_map (fractions, grouping)", "imb_noble",
          lambda: imb_coupler.build_cell_map(position, radius, fluid.shape, (True, True), imb_kernels.EXACT, 4,
-                                            coupler._slot, space)),
-        ("fluid.set_coupled_cells", "lbm_bgk", lambda: fluid.set_coupled_cells(m.cells)),
+                                            coupler._scratch, space)),
+        ("cell_coupling (B, solid velocity)", "imb_noble",
+         lambda: imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity,
+                                           coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, weight,
+                                           solid_velocity)),
+        ("fluid.set_coupled_cells", "lbm_bgk",
+         lambda: fluid.set_coupled_cells(m.cells, weight, solid_velocity, "noble")),
         ("fluid.step with the coupled cells", "lbm_bgk", fluid.step),
-        ("solid_collision", "imb_noble",
-         lambda: imb_kernels.solid_collision(f_pre, f_post, rho, u, m.cell_start, m.disc, m.fraction, m.arm,
-                                             coupler._disc_velocity, coupler._disc_spin, c, w, opposite,
-                                             float(fluid.relaxation_time), imb_kernels.WEIGHT_NOBLE,
-                                             imb_kernels.OPERATOR_NOBLE, f_out, entry_force)),
-        ("fluid.set_coupled_post_collision", "lbm_bgk", lambda: fluid.set_coupled_post_collision(f_out)),
         ("load_per_disc", "imb_noble",
-         lambda: imb_kernels.load_per_disc(m.disc, m.arm, entry_force, sim.particles.count)),
+         lambda: imb_kernels.load_per_disc(m.cell_start, m.disc, m.fraction, m.arm, exchange,
+                                           sim.particles.count)),
     ]
     return [(name, owner, median_time(call, repeats)) for name, owner, call in calls]
 

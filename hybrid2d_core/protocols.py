@@ -2,9 +2,11 @@
 
 One step of a run, as the scheduler (:mod:`hybrid2d_core.scheduler`) drives it::
 
-    1. coupler.map_particles()            solid fraction / weights of the cells under each particle
-    2. fluid.step()                       collide and stream; the fluid's boundaries are applied inside
-    3. coupler.exchange()                 solid collision term on the covered cells, hydrodynamic load
+    1. coupler.map_particles()            solid fraction / weights of the cells under each particle,
+                                          handed to the fluid (fluid.set_coupled_cells)
+    2. fluid.step()                       collide (with the coupler's solid term on the covered cells) and
+                                          stream; the fluid's boundaries are applied inside
+    3. coupler.exchange()                 hydrodynamic load from the momentum the covered cells gave the solid
                                           -> particles.set_hydrodynamic_load(force, torque)
     4. particles.step(dt_particles)       n_sub times, with the hydrodynamic load held fixed
     5. observers whose interval has come: observer.record(time, step)
@@ -69,29 +71,31 @@ class SupportsPartialSaturation(Protocol):
     """Contract between a fluid solver and a partially-saturated-cells coupler (capability
     ``"partially_saturated_cells"``). Lattice units throughout; ``cells`` are flat indices ``y * nx + x``.
 
-    Order within one step: the coupler calls ``set_coupled_cells`` (phase 1); the fluid's ``step()`` keeps the
-    pre-collision populations of those cells; the coupler reads them with ``coupled_populations`` and writes the
-    corrected post-collision populations back with ``set_coupled_post_collision`` (phase 3). Because the
-    corrected populations are what the next streaming reads, the result is the same as adding the solid term
-    inside the collision.
+    Order within one step: the coupler hands the fluid the covered cells with B and the solid velocity of each
+    (``set_coupled_cells``, phase 1); the fluid's ``step()`` collides those cells as partially saturated cells
+    (Noble & Torczynski 1998), inside its own collision pass,
+
+        f*_i = f_i + (1 - B) Omega^F_i + B Omega^S_i,
+
+    with Omega^F its own collision (forcing included) and Omega^S the solid operator it was asked for, and keeps
+    per cell the momentum the solid received; the coupler reads it with ``coupled_exchange`` (phase 3) and turns
+    it into force and torque per particle.
     """
 
-    lattice_velocities: np.ndarray  # (q, 2) int, thesis order for D2Q9
-    lattice_weights: np.ndarray  # (q,)
-    opposite: np.ndarray  # (q,) index of -c_i
     relaxation_time: float  # tau of the fluid (for the weighting B(eps, tau) of Eq. 2.40)
 
-    def set_coupled_cells(self, cells: np.ndarray) -> None:
-        """The cells whose populations the coupler will read after the next step (any order, unique). The fluid
-        keeps its own copy: the coupler may reuse its array afterwards."""
+    def set_coupled_cells(self, cells: np.ndarray, weight: np.ndarray, solid_velocity: np.ndarray,
+                          operator: str) -> None:
+        """The covered cells of the next step (any order, unique; the fluid keeps its own copy, so the coupler
+        may reuse that array), B per cell (n,) in [0, 1], the solid velocity per cell (2, n), and the solid
+        operator: "noble" (Omega^S_i = [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v_s)], Noble &
+        Torczynski 1998) or "superposition" (feq_i(rho, v_s) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)], Owen et
+        al. 2011); f, rho and u those of the fluid's collision (u half-force corrected). ``weight`` and
+        ``solid_velocity`` are read during the next step: the coupler leaves them alone until then."""
 
-    def coupled_populations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """After ``step()``: (f_pre, f_post, rho, u) at the coupled cells, shapes (q, n), (q, n), (n,), (2, n).
-        f_pre is what streaming brought, f_post what the fluid's own collision made of it, rho and u the
-        macroscopic values used in that collision (u with the half-force correction where there is forcing)."""
-
-    def set_coupled_post_collision(self, f_post: np.ndarray) -> None:
-        """Replace the post-collision populations of the coupled cells (shape (q, n))."""
+    def coupled_exchange(self) -> np.ndarray:
+        """After ``step()``: per coupled cell the momentum the solid received, -B sum_i Omega^S_i c_i, shape
+        (2, n) in the order of ``cells``."""
 
 
 @runtime_checkable
@@ -128,7 +132,8 @@ class Coupler(Protocol):
 
     Owns: the map from particles to the cells they cover, the hydrodynamic force and torque per particle.
     Reads: particle state (positions, velocities, radii); fluid populations through the fluid's capability.
-    Writes: the fluid's post-collision populations on covered cells; the particles' hydrodynamic load.
+    Writes: the covered cells, their weights and solid velocities (the fluid applies the solid term); the
+    particles' hydrodynamic load.
     Called: ``map_particles()`` before the fluid step (phase 1) and ``exchange()`` after it (phase 3).
     """
 
@@ -136,7 +141,7 @@ class Coupler(Protocol):
         """Work out which cells each particle covers, and how much."""
 
     def exchange(self) -> None:
-        """Apply the solid term on covered cells and hand the hydrodynamic load to the particles."""
+        """Hand the hydrodynamic load of the last fluid step to the particles."""
 
 
 @runtime_checkable

@@ -33,10 +33,10 @@ class PeriodicBGK:
     wall: np.ndarray = None  # (ny, nx) bool: fullway bounce-back nodes (the wall sits halfway to the fluid)
     f: np.ndarray = None
     cells: np.ndarray = None
-    _coupled: tuple = None
-    lattice_velocities = C
-    lattice_weights = W
-    opposite = OPP
+    weight: np.ndarray = None
+    solid_velocity: np.ndarray = None
+    solid_operator: str = "noble"
+    exchange: np.ndarray = None
 
     def __attrs_post_init__(self):
         ny, nx = self.shape
@@ -52,8 +52,9 @@ class PeriodicBGK:
     def dt(self):
         return self.units.dt
 
-    def set_coupled_cells(self, cells):
+    def set_coupled_cells(self, cells, weight, solid_velocity, operator):
         self.cells = np.asarray(cells)
+        self.weight, self.solid_velocity, self.solid_operator = np.asarray(weight), np.asarray(solid_velocity), operator
 
     def step(self):
         f = np.stack([np.roll(self.f[i], shift=(C[i, 1], C[i, 0]), axis=(0, 1)) for i in range(9)])
@@ -66,16 +67,26 @@ class PeriodicBGK:
         post = f - (f - equilibrium(rho, u)) / self.tau + (1 - 0.5 / self.tau) * source
         if self.wall is not None:
             post[:, self.wall] = f[OPP][:, self.wall]
-        flat_pre, flat_post = f.reshape(9, -1), post.reshape(9, -1)
-        self._coupled = (flat_pre[:, self.cells].copy(), flat_post[:, self.cells].copy(),
-                         rho.reshape(-1)[self.cells].copy(), u.reshape(2, -1)[:, self.cells].copy())
+        if self.cells is not None and self.cells.size:
+            self._partially_saturated(f.reshape(9, -1)[:, self.cells], post.reshape(9, -1),
+                                      rho.reshape(-1)[self.cells], u.reshape(2, -1)[:, self.cells])
         self.f = post
 
-    def coupled_populations(self):
-        return self._coupled
+    def _partially_saturated(self, f, post, rho, u):
+        """f* = g - B (g - f) + B Omega^S on the coupled cells (Noble & Torczynski 1998; Owen et al. 2011 for the
+        superposition operator), and the momentum the solid receives, -B sum_i Omega^S_i c_i."""
+        b, v = self.weight, self.solid_velocity
+        fe_u, fe_v = equilibrium(rho, u), equilibrium(rho, v)
+        if self.solid_operator == "noble":
+            omega = (f[OPP] - fe_u[OPP]) - (f - fe_v)
+        else:
+            omega = fe_v - f + (1 - 1 / self.tau) * (f - fe_u)
+        g = post[:, self.cells]
+        post[:, self.cells] = g - b * (g - f) + b * omega
+        self.exchange = -b * (C.T @ omega)
 
-    def set_coupled_post_collision(self, f_post):
-        self.f.reshape(9, -1)[:, self.cells] = f_post
+    def coupled_exchange(self):
+        return self.exchange
 
     def momentum(self):
         """Total momentum of the populations (lattice units)."""

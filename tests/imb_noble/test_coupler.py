@@ -198,10 +198,11 @@ class KeepingBGK(PeriodicBGK):
 
     indexed: np.ndarray = None
 
-    def set_coupled_cells(self, cells):
+    def set_coupled_cells(self, cells, weight, solid_velocity, operator):
         if not np.array_equal(self.cells, cells):
             self.cells = cells
             self.indexed = np.array(cells)
+        self.weight, self.solid_velocity, self.solid_operator = weight, solid_velocity, operator
 
 
 def test_a_fluid_that_keeps_the_cell_array_sees_every_change():

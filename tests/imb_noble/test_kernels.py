@@ -6,13 +6,10 @@ import numpy as np
 import pytest
 
 from hybrid2d_imb_noble import kernels
-from hybrid2d_imb_noble.coupler import Workspace, build_cell_map
+from hybrid2d_imb_noble.coupler import Workspace, build_cell_map, lattice_scratch
 
 pytestmark = pytest.mark.kernel
 
-C = np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1], [1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
-W = np.array([4 / 9] + [1 / 9] * 4 + [1 / 36] * 4)
-OPP = np.array([0, 3, 4, 1, 2, 7, 8, 5, 6])
 
 
 def chord_area_oracle(x0, y0, x1, y1, r, samples=400_000):
@@ -173,11 +170,11 @@ def test_group_by_cell_matches_the_oracle(centres, shared):
     radius = np.array([2.5, 2.2, 3.0])
     box, offsets = kernels.bounding_boxes(px, py, radius, nx, ny, True, True)
     box_fraction = kernels.box_fractions(px, py, radius, box, offsets, kernels.EXACT, 1, np.empty(offsets[-1]))
-    slot = np.full(nx * ny, -1, np.int64)
+    seen, slot = lattice_scratch((ny, nx))
     total = offsets[-1]
     out = (np.full(total, -7), np.full(total + 1, -7), np.full(total, -7), np.full(total, np.nan),
            np.full((total, 2), np.nan))
-    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, slot,
+    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot,
                                                np.empty(total, np.int64), *out)
     cells, cell_start, disc, fraction, arm = group_oracle(px, py, box, nx, ny, box_fraction)
     assert (n_cells, n_entries) == (cells.size, disc.size)
@@ -187,7 +184,7 @@ def test_group_by_cell_matches_the_oracle(centres, shared):
     np.testing.assert_array_equal(out[2][:n_entries], disc)
     np.testing.assert_array_equal(out[3][:n_entries], fraction)
     np.testing.assert_array_equal(out[4][:n_entries], arm)
-    assert np.all(slot == -1)
+    assert np.all(slot == -1) and not seen.any()
 
 
 def test_a_reused_workspace_gives_the_same_map():
@@ -204,121 +201,54 @@ def test_a_reused_workspace_gives_the_same_map():
         np.testing.assert_array_equal(getattr(again, name), getattr(fresh, name))
 
 
-# ---------------------------------------------------------------------------------------------- collision
-def feq(rho, u):
-    cu = C @ u
-    return W[:, None] * rho * (1 + 3 * cu + 4.5 * cu**2 - 1.5 * (u**2).sum(axis=0))
-
-
-def collision_oracle(f_pre, f_post, rho, u, cell_start, disc, fraction, arm, v, spin, tau, weighting, operator):
-    f_out = f_post.copy()
-    force = np.zeros((disc.size, 2))
-    for k in range(f_pre.shape[1]):
-        entries = range(cell_start[k], cell_start[k + 1])
-        eps = sum(fraction[e] for e in entries)
-        eps_c = min(1.0, eps)
-        b_total = eps_c if weighting == "fraction" else eps_c * (tau - 0.5) / ((1 - eps_c) + (tau - 0.5))
-        f = f_pre[:, k]
-        fe_u = feq(rho[k], u[:, k:k + 1])[:, 0]
-        out = f_post[:, k] - b_total * (f_post[:, k] - f)
-        for e in entries:
-            vs = v[disc[e]] + spin[disc[e]] * np.array([-arm[e, 1], arm[e, 0]])
-            fe_v = feq(rho[k], vs[:, None])[:, 0]
-            if operator == "noble":
-                omega = (f[OPP] - fe_u[OPP]) - (f - fe_v)
-            else:
-                omega = fe_v - f + (1 - 1 / tau) * (f - fe_u)
-            b = b_total * fraction[e] / eps
-            out = out + b * omega
-            force[e] = -b * (omega[:, None] * C).sum(axis=0)
-        f_out[:, k] = out
-    return f_out, force
-
-
-@pytest.mark.parametrize("weighting", ["noble", "fraction"])
-@pytest.mark.parametrize("operator", ["noble", "superposition"])
-def test_solid_collision_matches_the_oracle(weighting, operator):
-    rng = np.random.default_rng(4)
-    n = 5
-    rho = rng.uniform(0.95, 1.05, n)
-    u = rng.uniform(-0.05, 0.05, (2, n))
-    f_pre = feq(rho, u) * rng.uniform(0.9, 1.1, (9, n))
-    f_post = feq(rho, u) * rng.uniform(0.9, 1.1, (9, n))
-    # cell 1 is shared by discs 0 and 1 with a summed fraction above 1 (capped), cell 3 by one disc
-    cell_start = np.array([0, 1, 3, 4, 5, 6])
-    disc = np.array([0, 0, 1, 1, 0, 1])
-    fraction = np.array([0.3, 0.7, 0.6, 1.0, 0.05, 0.5])
-    arm = rng.uniform(-3, 3, (6, 2))
-    v = rng.uniform(-0.03, 0.03, (2, 2))
-    spin = rng.uniform(-0.01, 0.01, 2)
-    codes = dict(weighting={"noble": kernels.WEIGHT_NOBLE, "fraction": kernels.WEIGHT_FRACTION}[weighting],
-                 operator={"noble": kernels.OPERATOR_NOBLE, "superposition": kernels.OPERATOR_SUPERPOSITION}[operator])
-    got, got_force = kernels.solid_collision(f_pre, f_post, rho, u, cell_start, disc, fraction, arm, v, spin,
-                                             C, W, OPP, 0.8, codes["weighting"], codes["operator"])
-    want, want_force = collision_oracle(f_pre, f_post, rho, u, cell_start, disc, fraction, arm, v, spin, 0.8,
-                                        weighting, operator)
-    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(got_force, want_force, rtol=1e-12, atol=1e-15)
-    # momentum: what the solid term adds to the fluid (beyond removing B of the fluid's own collision, which
-    # conserves momentum here only up to the random f_post) is exactly what the discs lose
-    eps = np.minimum(1.0, np.add.reduceat(fraction, cell_start[:-1]))
-    b = eps if weighting == "fraction" else eps * (0.8 - 0.5) / ((1 - eps) + (0.8 - 0.5))
-    solid_term = got - f_post + b * (f_post - f_pre)
-    np.testing.assert_allclose(C.T @ solid_term.sum(axis=1), -got_force.sum(axis=0), atol=1e-15)
-
-
-@pytest.mark.parametrize("variant", ["serial", "parallel"])
-def test_solid_collision_over_several_blocks_matches_the_oracle(variant):
-    # More cells than one block of the kernel (BLOCK = 256), some shared by two or three discs, some with a
-    # summed fraction above 1; into reused output arrays that hold garbage.
-    rng = np.random.default_rng(9)
-    n = kernels.BLOCK + 45
+# ---------------------------------------------------------------------------- what the fluid's solid term needs
+def random_entries(rng, n, discs=4):
+    """n covered cells with one to three entries each (eps > 0, summed fractions above 1 in some cells)."""
     per_cell = rng.choice([1, 1, 1, 2, 3], n)
     cell_start = np.concatenate([[0], np.cumsum(per_cell)])
     entries = cell_start[-1]
-    disc = rng.integers(0, 4, entries)
-    fraction = rng.uniform(0.05, 0.9, entries)
-    arm = rng.uniform(-4, 4, (entries, 2))
-    v, spin = rng.uniform(-0.03, 0.03, (4, 2)), rng.uniform(-0.01, 0.01, 4)
-    rho = rng.uniform(0.95, 1.05, n)
-    u = rng.uniform(-0.05, 0.05, (2, n))
-    f_pre = feq(rho, u) * rng.uniform(0.9, 1.1, (9, n))
-    f_post = feq(rho, u) * rng.uniform(0.9, 1.1, (9, n))
-    kernel = kernels._solid_collision_serial if variant == "serial" else kernels._solid_collision_parallel
-    got, got_force = kernel(f_pre, f_post, rho, u, cell_start, disc, fraction, arm, v, spin, C, W, OPP, 0.7,
-                            kernels.WEIGHT_NOBLE, kernels.OPERATOR_NOBLE, np.full((9, n), np.nan),
-                            np.full((entries, 2), np.nan))
-    want, want_force = collision_oracle(f_pre, f_post, rho, u, cell_start, disc, fraction, arm, v, spin, 0.7,
-                                        "noble", "noble")
-    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(got_force, want_force, rtol=1e-12, atol=1e-15)
+    return (cell_start, rng.integers(0, discs, entries), rng.uniform(0.05, 0.9, entries),
+            rng.uniform(-4, 4, (entries, 2)), rng.uniform(-0.03, 0.03, (discs, 2)), rng.uniform(-0.01, 0.01, discs))
 
 
-def test_solid_term_vanishes_for_a_solid_moving_with_the_fluid():
-    rng = np.random.default_rng(5)
-    n = 4
-    rho = rng.uniform(0.95, 1.05, n)
-    velocity = np.array([0.04, -0.02])
-    u = np.repeat(velocity[:, None], n, axis=1)
-    f = feq(rho, u)
-    cell_start = np.arange(n + 1)
-    got, force = kernels.solid_collision(f, f, rho, u, cell_start, np.zeros(n, np.int64), rng.uniform(0.1, 1, n),
-                                         np.zeros((n, 2)), velocity[None, :], np.zeros(1), C, W, OPP, 0.7,
-                                         kernels.WEIGHT_NOBLE, kernels.OPERATOR_NOBLE)
-    assert np.all(force == 0.0)
-    np.testing.assert_array_equal(got, f)
+@pytest.mark.parametrize("weighting", ["noble", "fraction"])
+@pytest.mark.parametrize("variant", ["_cell_coupling_serial", "_cell_coupling_parallel"])
+def test_cell_coupling_matches_the_oracle(weighting, variant):
+    """B of the summed fraction capped at 1 (Eq. 2.40 or B = eps) and the fraction-weighted solid velocity
+    v + omega x arm of the cell's discs; a cell with one disc gets that disc's velocity exactly."""
+    rng = np.random.default_rng(9)
+    n, tau = 40, 0.7
+    cell_start, disc, fraction, arm, v, spin = random_entries(rng, n)
+    code = {"noble": kernels.WEIGHT_NOBLE, "fraction": kernels.WEIGHT_FRACTION}[weighting]
+    got_b, got_v = getattr(kernels, variant)(cell_start, disc, fraction, arm, v, spin, tau, code,
+                                             np.full(n, np.nan), np.full((2, n), np.nan))
+    solid = v[disc] + spin[disc, None] * np.stack([-arm[:, 1], arm[:, 0]], axis=1)  # per entry
+    eps = np.add.reduceat(fraction, cell_start[:-1])
+    capped = np.minimum(1.0, eps)
+    want_b = capped if weighting == "fraction" else capped * (tau - 0.5) / ((1 - capped) + (tau - 0.5))
+    want_v = np.add.reduceat(fraction[:, None] * solid, cell_start[:-1]).T / eps
+    np.testing.assert_allclose(got_b, want_b, rtol=1e-15)
+    np.testing.assert_allclose(got_v, want_v, rtol=1e-14, atol=1e-18)
+    single = np.diff(cell_start) == 1
+    np.testing.assert_array_equal(got_v[:, single], solid[cell_start[:-1][single]].T)
 
 
-def test_load_per_disc_matches_add_at():
+def test_load_per_disc_shares_each_cell_by_fraction():
+    """Each cell's exchange X goes to its entries as X eps_e / sum eps (all of it to a cell's only disc); force
+    and torque arm x F summed per disc; a disc without entries gets nothing; the total is the sum of X."""
     rng = np.random.default_rng(6)
-    disc = rng.integers(0, 3, 50)
-    arm = rng.normal(size=(50, 2))
-    force = rng.normal(size=(50, 2))
-    got_f, got_t = kernels.load_per_disc(disc, arm, force, 4)
+    n = 30
+    cell_start, disc, fraction, arm, _, _ = random_entries(rng, n, discs=3)
+    exchange = rng.normal(size=(2, n))
+    got_f, got_t = kernels.load_per_disc(cell_start, disc, fraction, arm, exchange, 4)
+    counts = np.diff(cell_start)
+    share = fraction / np.repeat(np.add.reduceat(fraction, cell_start[:-1]), counts)
+    entry_force = np.repeat(exchange.T, counts, axis=0) * share[:, None]
     want_f = np.zeros((4, 2))
-    np.add.at(want_f, disc, force)
+    np.add.at(want_f, disc, entry_force)
     want_t = np.zeros(4)
-    np.add.at(want_t, disc, arm[:, 0] * force[:, 1] - arm[:, 1] * force[:, 0])
+    np.add.at(want_t, disc, arm[:, 0] * entry_force[:, 1] - arm[:, 1] * entry_force[:, 0])
     np.testing.assert_allclose(got_f, want_f, rtol=1e-13)
     np.testing.assert_allclose(got_t, want_t, rtol=1e-13)
-    assert np.all(got_f[3] == 0)
+    np.testing.assert_allclose(got_f.sum(axis=0), exchange.sum(axis=1), rtol=1e-13)
+    assert np.all(got_f[3] == 0) and got_t[3] == 0

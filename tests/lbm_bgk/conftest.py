@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid2d_core import BoundarySpec, Domain, Fluid, OutputSpec, Run, Scene
-from hybrid2d_lbm_bgk.lattice import VELOCITIES, WEIGHTS, equilibrium
+from hybrid2d_lbm_bgk.lattice import OPPOSITE, VELOCITIES, WEIGHTS, equilibrium
 
 
 def lattice_scene(nx, ny, tau, *, periodic=(False, False), boundaries=(), steps=1, outputs=(), check_every=100,
@@ -38,3 +38,35 @@ def oracle_collide(f, tau, force=None):
 def oracle_stream(f):
     """Periodic streaming f_i(x + c_i) = f_i(x) with np.roll on (9, ny, nx)."""
     return np.stack([np.roll(f[i], (VELOCITIES[i, 1], VELOCITIES[i, 0]), axis=(0, 1)) for i in range(9)])
+
+
+def oracle_solid_term(f, g, weight, solid_velocity, operator, tau, force=None):
+    """The partially saturated collision, written from the formulas with numpy: f* = g - B (g - f) + B Omega^S on
+    pre-collision f (9, n) whose own collision gave g, with rho and u = (sum f c + F/2) / rho of f, and
+
+        noble:          Omega^S_i = [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v)]   (Noble & Torczynski 1998)
+        superposition:  Omega^S_i = feq_i(rho, v) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)]   (Owen et al. 2011).
+
+    Returns f* (9, n), the momentum the solid receives -B sum_i Omega^S_i c_i (2, n), rho (n,) and u (2, n)."""
+    c = VELOCITIES.astype(float)
+    rho = f.sum(axis=0)
+    u = (c.T @ f + (0.0 if force is None else 0.5 * force)) / rho
+    fe_u = equilibrium(rho, u[0], u[1])
+    fe_v = equilibrium(rho, solid_velocity[0], solid_velocity[1])
+    if operator == "noble":
+        omega = (f[OPPOSITE] - fe_u[OPPOSITE]) - (f - fe_v)
+    else:
+        omega = fe_v - f + (1.0 - 1.0 / tau) * (f - fe_u)
+    return g - weight * (g - f) + weight * omega, -weight * (c.T @ omega), rho, u
+
+
+def coupled_rows(cells, ny, nx):
+    """The (row_start, row_cells, row_slots) of coupled interior ``cells`` (no boundary cells), by the kernel
+    streaming.index_coupled_cells that the solver uses (tested on its own in test_kernels)."""
+    from hybrid2d_lbm_bgk import streaming
+
+    m = cells.size
+    row_start, row_cells, row_slots = np.empty(ny + 1, np.int64), np.empty(m, np.int64), np.empty(m, np.int64)
+    streaming.index_coupled_cells(cells, np.full(ny * nx, -1, np.int32), nx, ny, np.empty(0, np.int64), row_start,
+                                  row_cells, row_slots, np.empty(m, np.int64))
+    return row_start, row_cells, row_slots

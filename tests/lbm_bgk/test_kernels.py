@@ -6,7 +6,7 @@ import pytest
 from hybrid2d_lbm_bgk import kernels, streaming
 from hybrid2d_lbm_bgk.lattice import OPPOSITE, VELOCITIES, WEIGHTS, equilibrium
 
-from .conftest import oracle_collide, oracle_stream
+from .conftest import coupled_rows, oracle_collide, oracle_solid_term, oracle_stream
 
 pytestmark = pytest.mark.kernel
 
@@ -112,32 +112,127 @@ def test_boundary_pass_bounce_back_and_moving_wall():
     wall = np.zeros((1, 9))
     for i in (2, 5, 6):
         wall[0, i] = 6 * WEIGHTS[i] * VELOCITIES[i] @ u_w
-    empty = np.zeros((9, 0))
     table = (np.array([cell]), src, wall, np.zeros(1, np.int64), np.zeros((1, 2), np.int64), np.zeros((1, 2)))
     kernels.boundary_pass(f, out, table, 1, kernels.BGKRates(1 / 0.9), None, None, 4, np.full(1, -1),
-                          (empty, empty, np.zeros(0), np.zeros((2, 0))))
+                          no_coupling())
     pre = np.array([f[i, src[0, i]] if src[0, i] >= 0 else f[OPPOSITE[i], cell] + f[:, cell].sum() * wall[0, i]
                     for i in range(9)])
     np.testing.assert_allclose(out[:, cell], oracle_collide(pre, 0.9), atol=1e-15)
     assert not out[:, [0, 2, 3]].any()
 
 
-def test_capture_interior_matches_dense_pass():
+def no_coupling():
+    """The coupling tuple of no coupled cell."""
+    return streaming.coupling_arrays(np.zeros(0), np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((3, 0)), "noble", 0.8)
+
+
+def coupling_of(rng, n, operator, tau):
+    """Random B in (0, 1] (one cell fully covered) and solid velocities for n coupled cells, with output arrays
+    holding garbage."""
+    weight = rng.uniform(0.05, 1.0, n)
+    weight[0] = 1.0
+    velocity = rng.uniform(-0.04, 0.04, (2, n))
+    return streaming.coupling_arrays(weight, velocity, np.full((2, n), np.nan), np.full((3, n), np.nan), operator,
+                                     tau)
+
+
+@pytest.mark.parametrize("operator", ["noble", "superposition"])
+@pytest.mark.parametrize("forcing", ["none", "field"])
+@pytest.mark.parametrize("variant", ["stream_collide_coupled", "stream_collide_coupled_serial"])
+def test_coupled_dense_pass_is_pull_collision_and_solid_term(operator, forcing, variant):
+    """The dense pass with coupled cells against the unfused arithmetic: everywhere the dense pass alone, and on
+    the coupled cells the periodic pull, the fluid's own collision (BGK with Guo forcing), then the solid term of
+    oracle_solid_term. Round-off only: the populations are of order 0.1 and go through a dozen operations
+    (1e-15)."""
     rng = np.random.default_rng(5)
-    f = random_state(rng, 4, 6)
-    src, dst, _, dense = buffers(f)
-    rates = kernels.BGKRates(1 / 0.8)
-    kernels.stream_collide(src, dst, 4, 6, rates, (1e-4, 0.0), None)
-    cells = np.array([0, 7, 23])
-    n = len(cells)
-    outs = (np.zeros((9, n)), np.zeros((9, n)), np.zeros(n), np.zeros((2, n)))
-    streaming.capture_interior_serial(src, dst, 4, 6, cells, np.arange(n), (1e-4, 0.0), None, outs)
-    np.testing.assert_array_equal(outs[1], dense.reshape(9, -1)[:, cells])
-    np.testing.assert_array_equal(outs[0], oracle_stream(f).reshape(9, -1)[:, cells])
-    rho = outs[0].sum(axis=0)
-    np.testing.assert_allclose(outs[2], rho, rtol=1e-15)
-    ux = (VELOCITIES[:, 0] @ outs[0] + 0.5 * rho * 1e-4) / rho
-    np.testing.assert_allclose(outs[3][0], ux, rtol=1e-13)
+    ny, nx, tau = 4, 6, 0.8
+    f = random_state(rng, ny, nx)
+    accel = None if forcing == "none" else (1e-4, -2e-4)
+    field = None if forcing == "none" else rng.normal(scale=1e-4, size=(2, ny, nx))
+    src, dst, _, out = buffers(f)
+    rates = kernels.BGKRates(1 / tau)
+    kernels.stream_collide(src, dst, ny, nx, rates, accel, field)
+    dense = out.copy()
+    out[...] = np.nan
+    cells = np.array([7, 0, 23, 11, 6])  # corner cells wrap on both axes; two cells in row 1, not in order
+    slots = np.arange(5)
+    coupling = coupling_of(rng, 5, operator, tau)
+    getattr(kernels, variant)(src, dst, ny, nx, rates, accel, field, coupled_rows(cells, ny, nx), coupling)
+    pre = oracle_stream(f).reshape(9, -1)[:, cells]
+    rho = pre.sum(axis=0)
+    force = None if accel is None else np.stack([rho * accel[0], rho * accel[1]]) + field.reshape(2, -1)[:, cells]
+    weight, velocity = coupling[0][slots], coupling[1][:, slots]
+    want, exchange, rho, u = oracle_solid_term(pre, oracle_collide(pre, tau, force), weight, velocity, operator,
+                                               tau, force)
+    np.testing.assert_allclose(out.reshape(9, -1)[:, cells], want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(coupling[2][:, slots], exchange, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(coupling[3][:, slots], np.vstack([rho, u]), rtol=1e-14, atol=1e-17)
+    untouched = np.setdiff1d(np.arange(ny * nx), cells)
+    np.testing.assert_array_equal(out.reshape(9, -1)[:, untouched], dense.reshape(9, -1)[:, untouched])
+    # mass stays; the momentum the solid term gives the fluid is what the solid receives
+    solid_term = out.reshape(9, -1)[:, cells] - dense.reshape(9, -1)[:, cells] * (1 - weight) - weight * pre
+    np.testing.assert_allclose(solid_term.sum(axis=0), 0.0, atol=1e-15)
+    np.testing.assert_allclose(VELOCITIES.T @ solid_term, -coupling[2][:, slots], atol=1e-16)
+
+
+def test_index_coupled_cells_splits_boundary_and_interior_and_sorts_by_row():
+    rng = np.random.default_rng(13)
+    ny, nx = 7, 5
+    cells = rng.permutation(ny * nx)[:20]
+    boundary = np.array([3, 30, 12, 8])  # the sparse pass's cells (12 and 8 are not coupled below, if absent)
+    boundary_index = np.full(ny * nx, -1, np.int32)
+    boundary_index[boundary] = np.arange(4)
+    boundary_slot, row_start = np.full(4, 7), np.full(ny + 1, 7)  # garbage in the kept arrays
+    row_cells, row_slots, scratch = np.full(20, 7), np.full(20, 7), np.full(20, 7)
+    interior = streaming.index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, row_cells,
+                                             row_slots, scratch)
+    row_cells, row_slots = row_cells[:interior], row_slots[:interior]
+    slot_of = {cell: k for k, cell in enumerate(cells)}
+    np.testing.assert_array_equal(boundary_slot, [slot_of.get(cell, -1) for cell in boundary])
+    interior = np.flatnonzero(~np.isin(cells, boundary))
+    order = interior[np.argsort(cells[interior] // nx, kind="stable")]
+    np.testing.assert_array_equal(row_cells, cells[order])
+    np.testing.assert_array_equal(row_slots, order)
+    np.testing.assert_array_equal(row_start, np.searchsorted(cells[order] // nx, np.arange(ny + 1)))
+
+
+@pytest.mark.parametrize("operator", ["noble", "superposition"])
+def test_boundary_pass_applies_the_solid_term_on_coupled_cells(operator):
+    """A coupled cell of the sparse pass (a bounce-back link and a moving-wall link) gets the solid term on its
+    link-by-link pull; the other listed cell only its collision."""
+    rng = np.random.default_rng(12)
+    f = random_state(rng, 2, 4).reshape(9, -1)
+    out = np.zeros_like(f)
+    src = np.array([[1, 0, -1, 2, 3, -1, -1, 3, 0], [2, 1, 6, 3, 5, 0, 7, 4, 4]])
+    wall = np.zeros((2, 9))
+    wall[0, 2] = 6 * WEIGHTS[2] * 0.03
+    table = (np.array([1, 5]), src, wall, np.zeros(2, np.int64), np.zeros((2, 2), np.int64), np.zeros((2, 2)))
+    coupling = coupling_of(rng, 1, operator, 0.9)
+    kernels.boundary_pass_serial(f, out, table, kernels.BGKRates(1 / 0.9), None, None, 4, np.array([0, -1]),
+                                 coupling)
+    pre = np.array([[f[i, src[k, i]] if src[k, i] >= 0 else f[OPPOSITE[i], cell] + f[:, cell].sum() * wall[k, i]
+                     for i in range(9)] for k, cell in enumerate((1, 5))]).T
+    post = oracle_collide(pre, 0.9)
+    want, exchange, _, _ = oracle_solid_term(pre[:, :1], post[:, :1], coupling[0], coupling[1], operator, 0.9)
+    np.testing.assert_allclose(out[:, 1], want[:, 0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(coupling[2], exchange, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(out[:, 5], post[:, 1], rtol=0, atol=1e-15)
+
+
+def test_solid_term_vanishes_for_a_solid_moving_with_the_fluid():
+    """At equilibrium with u = v the fluid's collision leaves f alone and so does the solid term: no exchange."""
+    ny, nx = 3, 4
+    velocity = np.array([0.04, -0.02])
+    f = equilibrium(np.full((ny, nx), 1.02), np.full((ny, nx), velocity[0]), np.full((ny, nx), velocity[1]))
+    src, dst, _, out = buffers(f)
+    rates = kernels.BGKRates(1 / 0.7)
+    cells = np.arange(ny * nx)
+    coupling = streaming.coupling_arrays(np.linspace(0.1, 1, ny * nx), np.repeat(velocity[:, None], ny * nx, 1),
+                                         np.zeros((2, ny * nx)), np.zeros((3, ny * nx)), "noble", 0.7)
+    kernels.stream_collide_coupled_serial(src, dst, ny, nx, rates, None, None, coupled_rows(cells, ny, nx), coupling)
+    np.testing.assert_allclose(out, f, rtol=1e-15)
+    # u is recomputed from f: each Omega^S_i is a difference of populations of ~0.1 (ulp 1.4e-17), nine of them
+    np.testing.assert_allclose(coupling[2], 0.0, atol=1e-16)
 
 
 def test_obstacle_force_is_twice_the_outgoing_momentum():
@@ -166,18 +261,6 @@ def test_state_scan_finds_the_fastest_cell_and_nan(scan):
     assert getattr(streaming, scan)(src, 3, 5, (0.0, 0.0))[2][2] == 2
 
 
-@pytest.mark.parametrize("scatter", ["scatter_columns", "scatter_columns_serial"])
-def test_scatter_columns_matches_fancy_indexing(scatter):
-    rng = np.random.default_rng(8)
-    buffer = rng.random((9, 40))
-    expected = buffer.copy()
-    cells = np.array([3, 17, 0, 39])
-    values = rng.random((9, 4))
-    expected[:, cells] = values
-    getattr(streaming, scatter)(buffer, cells, values)
-    np.testing.assert_array_equal(buffer, expected)
-
-
 def test_boundary_pass_in_parts_equals_one_pass():
     """The sparse pass split into contiguous parts (one per thread) writes exactly what one pass writes."""
     rng = np.random.default_rng(9)
@@ -188,12 +271,11 @@ def test_boundary_pass_in_parts_equals_one_pass():
     wall = rng.normal(scale=1e-3, size=(n_cells, 9))
     table = (cells, links, wall, np.zeros(n_cells, np.int64), np.zeros((n_cells, 2), np.int64),
              np.zeros((n_cells, 2)))
-    captured = (np.zeros((9, 0)), np.zeros((9, 0)), np.zeros(0), np.zeros((2, 0)))
     outputs = []
     for parts in (1, 3):
         out = np.zeros_like(f)
         kernels.boundary_pass(f, out, table, parts, kernels.BGKRates(1 / 0.7), None, None, 5, np.full(n_cells, -1),
-                              captured)
+                              no_coupling())
         outputs.append(out)
     np.testing.assert_array_equal(outputs[0], outputs[1])
     assert outputs[0][:, cells].all()

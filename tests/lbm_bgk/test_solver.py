@@ -10,9 +10,9 @@ from hybrid2d_core import DivergenceError, SceneError, Simulation
 from hybrid2d_core.protocols import FluidSolver, SupportsPartialSaturation
 from hybrid2d_core.registry import default_registry
 from hybrid2d_lbm_bgk import kernels
-from hybrid2d_lbm_bgk.lattice import VELOCITIES, equilibrium
+from hybrid2d_lbm_bgk.lattice import OPPOSITE, VELOCITIES, equilibrium
 
-from .conftest import lattice_scene, oracle_collide
+from .conftest import lattice_scene, oracle_collide, oracle_solid_term
 
 WALLS = ("bounce_back", {"sides": ["west", "east", "south", "north"]})
 
@@ -116,30 +116,42 @@ def test_unstable_scene_ends_with_divergence_error(tmp_path):
     assert np.isfinite(recorded.velocity_x.values).all()
 
 
-def test_partial_saturation_contract_next_to_a_wall_and_inside():
-    """f_pre is what streaming brought, f_post its collision, rho/u the collision's moments; written-back
-    populations are what the next step streams."""
+@pytest.mark.parametrize("operator", ["noble", "superposition"])
+def test_partial_saturation_contract_next_to_a_wall_and_inside(operator):
+    """On the coupled cells the step stores f* = g - B (g - f) + B Omega^S of what streaming brought (bounce-back
+    next to a wall), records the momentum the solid receives, and fields() reports the rho and u of the fluid's
+    collision there; the other cells are what the fluid alone makes of the same state."""
     tau = 0.7
-    sim = Simulation(lattice_scene(10, 8, tau, periodic=(True, False), body_acceleration=(1e-4, 0.0),
-                                   boundaries=[("bounce_back", {"sides": ["south", "north"]})]))
-    fluid = sim.fluid
+    scene = lattice_scene(10, 8, tau, periodic=(True, False), body_acceleration=(1e-4, 0.0),
+                          boundaries=[("bounce_back", {"sides": ["south", "north"]})])
+    coupled, alone = Simulation(scene).fluid, Simulation(scene).fluid
     rng = np.random.default_rng(8)
-    fluid.set_equilibrium(1.0, 0.02 * rng.random((2, 8, 10)))
+    start = 0.02 * rng.random((2, 8, 10))
+    coupled.set_equilibrium(1.0, start)
+    alone.set_equilibrium(1.0, start)
     cells = np.array([3, 10 * 4 + 5, 10 * 7 + 9])  # south wall row, interior, north wall row
-    fluid.set_coupled_cells(cells)
-    before = fluid.f.reshape(9, -1)[:, cells].copy()
-    fluid.step()
-    f_pre, f_post, rho, u = fluid.coupled_populations()
-    np.testing.assert_array_equal(f_post, fluid.f.reshape(9, -1)[:, cells])
-    np.testing.assert_allclose(rho, f_pre.sum(axis=0), rtol=1e-15)
+    weight, velocity = np.array([0.4, 1.0, 0.7]), 0.01 * rng.random((2, 3))
+    coupled.set_coupled_cells(cells, weight, velocity, operator)
+    before = coupled.f.reshape(9, -1).copy()
+    coupled.step()
+    alone.step()
+    y, x = np.divmod(cells, 10)
+    pre = np.stack([before[i, ((y - VELOCITIES[i, 1]) % 8) * 10 + (x - VELOCITIES[i, 0]) % 10] for i in range(9)])
+    for k, through_the_wall in ((0, (2, 5, 6)), (2, (4, 7, 8))):  # halfway bounce-back: f_i = f*_opp(i)
+        for i in through_the_wall:
+            pre[i, k] = before[OPPOSITE[i], cells[k]]
+    rho = pre.sum(axis=0)
     force = np.stack([rho * 1e-4, np.zeros(3)])
-    np.testing.assert_allclose(f_post, oracle_collide(f_pre, tau, force), atol=1e-15)
-    np.testing.assert_allclose(u, (VELOCITIES.T @ f_pre + 0.5 * force) / rho, atol=1e-15)
-    assert f_pre[2, 0] == before[4, 0]  # south-row cell: direction 2 came from the wall, bounce-back of f*_4
-    assert f_pre[4, 2] == before[2, 2]  # north-row cell: direction 4 bounced from f*_2
-    replaced = f_post + 1e-3
-    fluid.set_coupled_post_collision(replaced)
-    np.testing.assert_array_equal(fluid.f.reshape(9, -1)[:, cells], replaced)
+    want, exchange, rho, u = oracle_solid_term(pre, oracle_collide(pre, tau, force), weight, velocity, operator,
+                                               tau, force)
+    np.testing.assert_allclose(coupled.f.reshape(9, -1)[:, cells], want, atol=1e-15)
+    np.testing.assert_allclose(coupled.coupled_exchange(), exchange, atol=1e-16)
+    others = np.setdiff1d(np.arange(80), cells)
+    np.testing.assert_array_equal(coupled.f.reshape(9, -1)[:, others], alone.f.reshape(9, -1)[:, others])
+    fields = coupled.fields()
+    np.testing.assert_allclose(fields["density"].ravel()[cells], rho, rtol=1e-15)
+    np.testing.assert_allclose(fields["velocity_x"].ravel()[cells], u[0], atol=1e-16)
+    np.testing.assert_allclose(fields["velocity_y"].ravel()[cells], u[1], atol=1e-16)
 
 
 def test_fields_are_si_and_consistent_with_units():

@@ -166,3 +166,35 @@ def test_float32_populations_compute_in_float32(operator, c_s):
     else:
         assert all(type(v) is np.float32 for v in collide(*f[:, 0].astype(np.float32), rates32, None)[0])
     np.testing.assert_allclose(post32, post64, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("operator", ["noble", "superposition"])
+@pytest.mark.parametrize("variant", ["stream_collide_coupled", "stream_collide_coupled_serial"])
+def test_mrt_dense_pass_with_coupled_cells_applies_the_solid_term(operator, variant):
+    """The shared coupled-cell loop bound to MRT (with a force field): the dense pass everywhere, and on the coupled
+    cells the MRT collision of the periodic pull weighted by 1 - B plus B Omega^S (oracle_solid_term of lbm_bgk)."""
+    from hybrid2d_lbm_bgk import streaming
+    from tests.lbm_bgk.conftest import coupled_rows, oracle_solid_term, oracle_stream
+
+    rng = np.random.default_rng(21)
+    ny, nx, tau = 4, 5, 0.8
+    f = random_state(rng, ny * nx).reshape(9, ny, nx)
+    field = rng.normal(scale=1e-4, size=(2, ny, nx))
+    both = streaming.allocate_populations(ny, nx, np.float64)
+    streaming.cell_view(both[0], ny, nx)[...] = f
+    cells = np.array([19, 0, 6, 7])
+    n = cells.size
+    coupling = streaming.coupling_arrays(rng.uniform(0.1, 1.0, n), rng.uniform(-0.03, 0.03, (2, n)),
+                                         np.zeros((2, n)), np.zeros((3, n)), operator, tau)
+    getattr(kernels, variant)(both[0], both[1], ny, nx, mrt_rates(tau), (0.0, 0.0), field,
+                              coupled_rows(cells, ny, nx), coupling)
+    out = streaming.cell_view(both[1], ny, nx).reshape(9, -1)
+    pre = oracle_stream(f).reshape(9, -1)
+    force = field.reshape(2, -1)
+    post = oracle_mrt(pre, 1 / tau, 1.64, 1.54, odd_rate(tau, 3 / 16), force)
+    want, exchange, _, _ = oracle_solid_term(pre[:, cells], post[:, cells], coupling[0], coupling[1], operator, tau,
+                                             force[:, cells])
+    np.testing.assert_allclose(out[:, cells], want, rtol=0, atol=ROUND_OFF)
+    np.testing.assert_allclose(coupling[2], exchange, rtol=0, atol=1e-16)
+    others = np.setdiff1d(np.arange(ny * nx), cells)
+    np.testing.assert_allclose(out[:, others], post[:, others], rtol=0, atol=ROUND_OFF)

@@ -3,8 +3,11 @@ partially saturated cells and a particle solver that accepts a hydrodynamic load
 
 Phase 1 (:meth:`NobleCoupler.map_particles`): for every disc, the cells of its bounding box, the solid fraction
 eps of each, and the arm from the disc centre to the cell centre; cells shared by two discs are grouped so that
-their summed fraction is capped at 1. Phase 3 (:meth:`NobleCoupler.exchange`): the solid term on the covered
-cells (kernels.solid_collision), and the force and torque per disc in N/m and N handed to the particles.
+their summed fraction is capped at 1, and per covered cell the weight B and the solid velocity, handed to the
+fluid with the cells. Phase 2: the fluid's step applies the solid term on those cells inside its collision pass
+and records the momentum each cell gives the solid. Phase 3 (:meth:`NobleCoupler.exchange`): that momentum
+shared among the discs of each cell and summed into a force and torque per disc in N/m and N, handed to the
+particles.
 
 Every quantity is converted with the fluid's :class:`~hybrid2d_core.units.Units`; the kernels work in lattice
 units. Forces are per unit depth (N/m), torques N (N.m/m).
@@ -34,7 +37,6 @@ from .params import CouplerParams
 
 _FRACTION_CODES = {"exact": kernels.EXACT, "subcell": kernels.SUBCELL, "distance": kernels.DISTANCE}
 _WEIGHT_CODES = {"noble": kernels.WEIGHT_NOBLE, "fraction": kernels.WEIGHT_FRACTION}
-_OPERATOR_CODES = {"noble": kernels.OPERATOR_NOBLE, "superposition": kernels.OPERATOR_SUPERPOSITION}
 
 
 @attrs.define
@@ -73,10 +75,17 @@ class Workspace:
         return buffer[:size].reshape(shape)
 
 
-def build_cell_map(position, radius, shape, periodic, method: int, subcells: int, slot=None,
+def lattice_scratch(shape) -> tuple[np.ndarray, np.ndarray]:
+    """The lattice-sized scratch of :func:`.kernels.group_by_cell`: a zeroed bit set (uint64 words) and an int64
+    array of -1; the kernel leaves both as it found them."""
+    cells = int(np.prod(shape))
+    return np.zeros(-(-cells // 64), dtype=np.uint64), np.full(cells, -1, dtype=np.int64)
+
+
+def build_cell_map(position, radius, shape, periodic, method: int, subcells: int, scratch=None,
                    workspace: Workspace | None = None) -> CellMap:
     """The cell map of discs at ``position`` (n, 2) with ``radius`` (n,), in cells, on a lattice of ``shape``
-    (ny, nx) with ``periodic`` (x, y) axes. ``slot``: a reusable lattice-sized scratch array of -1 (int64);
+    (ny, nx) with ``periodic`` (x, y) axes. ``scratch``: reusable (seen, slot) of :func:`lattice_scratch`;
     ``workspace``: where the map's arrays live (a new one when not given; the map is a view into it, valid
     until the workspace's next map)."""
     ny, nx = shape
@@ -88,12 +97,11 @@ def build_cell_map(position, radius, shape, periodic, method: int, subcells: int
     total = int(offsets[-1])
     box_fraction = kernels.box_fractions(px, py, radius, box, offsets, method, subcells,
                                          space.array("box_fraction", total))
-    if slot is None:
-        slot = np.full(nx * ny, -1, dtype=np.int64)
+    seen, slot = lattice_scratch(shape) if scratch is None else scratch
     cells, cell_start = space.array("cells", total, np.int64), space.array("cell_start", total + 1, np.int64)
     disc, fraction, arm = space.array("disc", total, np.int64), space.array("fraction", total), \
         space.array("arm", (total, 2))
-    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, slot,
+    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot,
                                                space.array("rank", total, np.int64), cells, cell_start, disc,
                                                fraction, arm)
     return CellMap(cells[:n_cells], cell_start[:n_cells + 1], disc[:n_entries], fraction[:n_entries],
@@ -119,11 +127,9 @@ class NobleCoupler:
     torque: np.ndarray = attrs.field(init=False)
     _disc_velocity: np.ndarray = attrs.field(init=False)
     _disc_spin: np.ndarray = attrs.field(init=False)
-    _lattice: tuple = attrs.field(init=False)
     _previous: tuple | None = attrs.field(init=False, default=None)
-    _slot: np.ndarray = attrs.field(init=False)
+    _scratch: tuple = attrs.field(init=False)
     _map_space: Workspace = attrs.field(init=False, factory=Workspace)
-    _exchange_space: Workspace = attrs.field(init=False, factory=Workspace)
     _handed_cells: np.ndarray | None = attrs.field(init=False, default=None)
 
     def __attrs_post_init__(self):
@@ -133,10 +139,7 @@ class NobleCoupler:
         self.torque = np.zeros(n)
         self._disc_velocity = np.zeros((n, 2))
         self._disc_spin = np.zeros(n)
-        self._slot = np.full(int(np.prod(self.fluid.shape)), -1, dtype=np.int64)
-        self._lattice = (np.ascontiguousarray(self.fluid.lattice_velocities, dtype=np.float64),
-                         np.ascontiguousarray(self.fluid.lattice_weights, dtype=np.float64),
-                         np.ascontiguousarray(self.fluid.opposite, dtype=np.int64))
+        self._scratch = lattice_scratch(self.fluid.shape)
 
     def check_start(self) -> None:
         """Hand the fluid the cells the discs cover where they start, so that it refuses a placement it cannot
@@ -144,25 +147,33 @@ class NobleCoupler:
         state = self.particles.state()
         position = self.units.to_lattice(np.asarray(state["position"], dtype=np.float64), "length")
         radius = self.units.to_lattice(np.asarray(state["radius"], dtype=np.float64), "length")
-        self._hand_cells(self._build_map(position, radius).cells)
+        self.cell_map = self._build_map(position, radius)
+        self._hand_cells()
 
     def _build_map(self, position, radius) -> CellMap:
         """:func:`build_cell_map` into the coupler's workspace (the previous map is overwritten)."""
         return build_cell_map(position, radius, self.fluid.shape, self.periodic,
-                              _FRACTION_CODES[self.params.solid_fraction], self.params.subcells, self._slot,
+                              _FRACTION_CODES[self.params.solid_fraction], self.params.subcells, self._scratch,
                               self._map_space)
 
-    def _hand_cells(self, cells) -> None:
-        """Tell the fluid which cells to keep. The fluid may hold on to the array (to compare it with the next
-        one, say), so it gets one that is never written again: a copy when the cells have changed, else the
-        array it got last time."""
+    def _hand_cells(self) -> None:
+        """Hand the fluid the covered cells of the map with B and the solid velocity of each. The fluid may hold
+        on to the cell array (to compare it with the next one, say), so it gets one that is never written again:
+        a copy when the cells have changed, else the array it got last time."""
+        m = self.cell_map
+        cells = m.cells
         if self._handed_cells is None or not np.array_equal(self._handed_cells, cells):
             self._handed_cells = cells.copy()
-        self.fluid.set_coupled_cells(self._handed_cells)
+        space = self._map_space
+        cell_weight, cell_velocity = kernels.cell_coupling(
+            m.cell_start, m.disc, m.fraction, m.arm, self._disc_velocity, self._disc_spin,
+            float(self.fluid.relaxation_time), _WEIGHT_CODES[self.params.weighting],
+            space.array("cell_weight", cells.size), space.array("cell_velocity", (2, cells.size)))
+        self.fluid.set_coupled_cells(self._handed_cells, cell_weight, cell_velocity, self.params.solid_operator)
 
     # ------------------------------------------------------------------------------------------- phase 1
     def map_particles(self) -> None:
-        """Map the discs to the cells they cover and tell the fluid which cells to keep."""
+        """Map the discs to the cells they cover; hand the fluid the cells, B and the solid velocity per cell."""
         state = self.particles.state()
         units = self.units
         position_si = np.array(state["position"], dtype=np.float64)
@@ -172,7 +183,7 @@ class NobleCoupler:
         self._disc_velocity = np.ascontiguousarray(units.to_lattice(velocity, "velocity"))
         self._disc_spin = np.ascontiguousarray(units.to_lattice(spin, "angular_velocity"))
         self.cell_map = self._build_map(position, radius)
-        self._hand_cells(self.cell_map.cells)
+        self._hand_cells()
 
     def _solid_velocity(self, state, position) -> tuple[np.ndarray, np.ndarray]:
         """Velocity [m/s] and spin [rad/s] of each disc over the last fluid step (module docstring): the
@@ -194,20 +205,12 @@ class NobleCoupler:
 
     # ------------------------------------------------------------------------------------------- phase 3
     def exchange(self) -> None:
-        """Apply the solid term on the covered cells; hand the force [N/m] and torque [N] to the particles."""
-        f_pre, f_post, rho, u = self.fluid.coupled_populations()
+        """Hand the particles the force [N/m] and torque [N] of the momentum the covered cells gave the solid in
+        the fluid's step."""
         m = self.cell_map
-        c, w, opposite = self._lattice
-        space = self._exchange_space
-        f_out, entry_force = kernels.solid_collision(
-            np.ascontiguousarray(f_pre, dtype=np.float64), np.ascontiguousarray(f_post, dtype=np.float64),
-            np.ascontiguousarray(rho, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64),
-            m.cell_start, m.disc, m.fraction, m.arm, self._disc_velocity, self._disc_spin, c, w, opposite,
-            float(self.fluid.relaxation_time), _WEIGHT_CODES[self.params.weighting],
-            _OPERATOR_CODES[self.params.solid_operator], space.array("f_out", f_post.shape),
-            space.array("entry_force", (m.disc.size, 2)))
-        self.fluid.set_coupled_post_collision(f_out)
-        force, torque = kernels.load_per_disc(m.disc, m.arm, entry_force, self.force.shape[0])
+        force, torque = kernels.load_per_disc(m.cell_start, m.disc, m.fraction, m.arm,
+                                              np.ascontiguousarray(self.fluid.coupled_exchange(), dtype=np.float64),
+                                              self.force.shape[0])
         self.force = self.units.to_si(force, "force_per_depth") + self.buoyancy
         self.torque = self.units.to_si(torque, "torque_per_depth")
         self.particles.set_hydrodynamic_load(self.force, self.torque)

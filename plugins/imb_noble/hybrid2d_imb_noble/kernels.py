@@ -7,8 +7,10 @@ Three steps, each a module-level ``@njit(cache=True, error_model="numpy")`` func
 2. :func:`box_fractions`: for every disc, the fraction of each cell of its bounding box (wrapped on periodic
    axes, clipped on closed ones); :func:`group_by_cell` keeps the covered ones as *entries*, one per
    (cell, disc), with the arm from the disc centre to the cell centre, grouped by cell.
-3. :func:`solid_collision`: the solid term on the covered cells, and the force on each entry;
-   :func:`load_per_disc` sums the entries into a force and torque per disc.
+3. :func:`cell_coupling`: B and the solid velocity per covered cell, which the fluid's step uses in the solid
+   term (the Noble-Torczynski collision itself is lattice physics and lives with the fluid's D2Q9 loops,
+   hybrid2d_lbm_bgk.streaming.store_partially_saturated); after the step, :func:`load_per_disc` shares the momentum
+   each cell gave the solid among its discs and sums it into a force and torque per disc.
 
 The kernels write into arrays that the caller keeps between steps (a fresh multi-megabyte array costs more in
 page faults than the kernel that fills it).
@@ -32,9 +34,6 @@ prange = numba.prange
 EXACT, SUBCELL, DISTANCE = 0, 1, 2
 #: Weightings B(eps, tau): Noble & Torczynski's Eq. 2.40, or B = eps.
 WEIGHT_NOBLE, WEIGHT_FRACTION = 0, 1
-#: Solid collision operators: Noble & Torczynski's bounce-back of the non-equilibrium part, or the superposition
-#: operator that Owen et al. (2011) compare with it (Holdych 2003).
-OPERATOR_NOBLE, OPERATOR_SUPERPOSITION = 0, 1
 
 
 # ------------------------------------------------------------------------------------------------ solid fraction
@@ -232,21 +231,25 @@ def _write_entry(place, d, eps, arm_x, arm_y, disc, fraction, arm):
 
 
 @njit(cache=True, error_model="numpy")
-def group_by_cell(px, py, box, offsets, nx, ny, box_fraction, slot, rank, cells, cell_start, disc, fraction, arm):
+def group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot, rank, cells, cell_start, disc, fraction,
+                  arm):
     """Keep the box cells with eps > 0 as entries and group them by cell in O(entries), without a sort.
 
     Fills the unique flat cell indices ``cells`` (in order of first appearance, disc by disc), the offsets
     ``cell_start`` (entries of ``cells[k]`` are ``cell_start[k]:cell_start[k + 1]``, in disc order) and per entry
     the disc, the fraction and the arm (cell centre - disc centre, unwrapped, so that a disc across a periodic
-    side keeps its geometry). Every array but ``slot`` needs room for all box cells (``offsets[-1]``, plus one
-    for ``cell_start``). ``slot`` is a lattice-sized scratch array of -1, left as it was found; ``rank`` a
-    scratch array. Returns the number of cells and of entries.
+    side keeps its geometry). Every array but ``seen`` and ``slot`` needs room for all box cells
+    (``offsets[-1]``, plus one for ``cell_start``). ``seen`` is a zeroed bit set of the lattice (uint64,
+    ceil(nx ny / 64) words) and ``slot`` a lattice-sized scratch array of -1, both left as they were found;
+    ``rank`` a scratch array. Returns the number of cells and of entries.
 
     One pass writes the entries in disc order, which is the grouped order when no two discs share a cell (one
-    entry per cell); only when some cell is shared does a second pass place the entries by cell.
+    entry per cell), and finds out whether some cell is shared in the bit set (1/64 of the lattice: it stays in
+    the cache, where the lattice-sized ``slot`` missed it at every box row); only then does
+    :func:`_group_shared` group the entries by cell.
     """
-    n = 0
     kept = 0
+    shared = False
     cell_start[0] = 0
     for d in range(px.shape[0]):
         ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
@@ -257,25 +260,46 @@ def group_by_cell(px, py, box, offsets, nx, ny, box_fraction, slot, rank, cells,
             for i in range(width):
                 if box_fraction[e] > 0.0:
                     cell = row + wx
-                    k = slot[cell]
-                    if k < 0:
-                        k = n
-                        slot[cell] = k
-                        cells[k] = cell
-                        cell_start[k + 1] = 0
-                        n += 1
-                    cell_start[k + 1] += 1
-                    rank[kept] = k
+                    bit = np.uint64(1) << np.uint64(cell & 63)
+                    word = cell >> 6
+                    if seen[word] & bit:
+                        shared = True
+                    seen[word] |= bit
+                    cells[kept] = cell
+                    cell_start[kept + 1] = kept + 1
                     _write_entry(kept, d, box_fraction[e], ix0 + i + 0.5 - px[d], iy0 + j + 0.5 - py[d], disc,
                                  fraction, arm)
                     kept += 1
                 e += 1
                 wx = wx + 1 if wx + 1 < nx else 0
+    for k in range(kept):
+        seen[cells[k] >> 6] = 0
+    if not shared:
+        return kept, kept
+    return _group_shared(px, py, box, offsets, box_fraction, slot, rank, kept, cells, cell_start, disc, fraction,
+                         arm)
+
+
+@njit(cache=True, error_model="numpy")
+def _group_shared(px, py, box, offsets, box_fraction, slot, rank, kept, cells, cell_start, disc, fraction, arm):
+    """:func:`group_by_cell` when some cell is shared, after its first pass (``cells[e]`` the cell of entry e):
+    the ranks of the cells through the lattice-sized ``slot`` (the unique cells compacted into ``cells`` in
+    place: rank n <= e), then a second pass places the entries by cell."""
+    n = 0
+    for e in range(kept):
+        cell = cells[e]
+        k = slot[cell]
+        if k < 0:
+            k = n
+            slot[cell] = k
+            cells[k] = cell
+            cell_start[k + 1] = 0
+            n += 1
+        cell_start[k + 1] += 1
+        rank[e] = k
     for k in range(n):
         slot[cells[k]] = -1
         cell_start[k + 1] += cell_start[k]
-    if n == kept:
-        return n, kept
     kept = 0
     for d in range(px.shape[0]):  # cell_start[k] is the next free place of cell k meanwhile
         ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
@@ -296,7 +320,7 @@ def group_by_cell(px, py, box, offsets, nx, ny, box_fraction, slot, rank, cells,
     return n, kept
 
 
-# ----------------------------------------------------------------------------------------------------- collision
+# ------------------------------------------------------------------------------- what the fluid's solid term needs
 @njit(cache=True, error_model="numpy")
 def weight(eps, tau, weighting):
     """B(eps, tau) = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)) (Noble & Torczynski 1998; thesis Eq. 2.40), or
@@ -307,112 +331,47 @@ def weight(eps, tau, weighting):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _equilibrium(w, cu, uu, rho):
-    """feq = w rho [1 + 3 c.u + 9/2 (c.u)^2 - 3/2 u.u] (thesis Eq. 2.11, lattice units)."""
-    return w * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * uu)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _solid_operator(operator, keep, w_i, w_o, cx_i, cy_i, cx_o, cy_o, f_i, f_o, rho, ux, uy, vx, vy):
-    """Omega^S_i of the fluid (f = f_pre, rho, u) against a solid moving at v (see :func:`solid_collision`), for
-    direction i (weight w_i, velocity (cx_i, cy_i), population f_i) and its opposite o; ``keep`` = 1 - 1/tau."""
-    uu = ux * ux + uy * uy
-    vv = vx * vx + vy * vy
-    solid_non_eq = f_i - _equilibrium(w_i, cx_i * vx + cy_i * vy, vv, rho)
-    if operator == OPERATOR_NOBLE:
-        return f_o - _equilibrium(w_o, cx_o * ux + cy_o * uy, uu, rho) - solid_non_eq
-    return keep * (f_i - _equilibrium(w_i, cx_i * ux + cy_i * uy, uu, rho)) - solid_non_eq
-
-
-#: Cells per block of :func:`solid_collision`: the block's per-cell scratch stays in the L1 cache and the loops
-#: over its cells, one direction at a time, read contiguous rows of f and vectorise.
-BLOCK = 256
-
-
-@njit(cache=True, error_model="numpy")
-def _collide_block(block, f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity,
-                   disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force):
-    """:func:`solid_collision` on cells [block BLOCK, (block + 1) BLOCK): the first disc of every cell, direction
-    by direction over the block's cells (contiguous rows of f: the loop vectorises), then the further discs of
-    shared cells, cell by cell."""
-    q, n = f_pre.shape
-    keep = 1.0 - 1.0 / tau
-    k0 = block * BLOCK
-    k1 = min(n, k0 + BLOCK)
-    m = k1 - k0
-    eps_sum = np.zeros(m)
-    b_cell = np.empty(m)
-    b_first = np.empty(m)
-    vx = np.empty(m)
-    vy = np.empty(m)
-    fx = np.zeros(m)
-    fy = np.zeros(m)
-    for j in range(m):
-        first = cell_start[k0 + j]
-        for e in range(first, cell_start[k0 + j + 1]):
-            eps_sum[j] += entry_fraction[e]
-        b_cell[j] = weight(min(1.0, eps_sum[j]), tau, weighting)
-        b_first[j] = b_cell[j] * entry_fraction[first] / eps_sum[j]
-        d = entry_disc[first]
-        vx[j] = disc_velocity[d, 0] - disc_spin[d] * entry_arm[first, 1]
-        vy[j] = disc_velocity[d, 1] + disc_spin[d] * entry_arm[first, 0]
-    ux = u[0, k0:k1]
-    uy = u[1, k0:k1]
-    rho_block = rho[k0:k1]
-    for i in range(q):
-        o = opposite[i]
-        w_i, w_o, cx_i, cy_i, cx_o, cy_o = w[i], w[o], c[i, 0], c[i, 1], c[o, 0], c[o, 1]
-        pre_i = f_pre[i, k0:k1]
-        pre_o = f_pre[o, k0:k1]
-        post_i = f_post[i, k0:k1]
-        out_i = f_out[i, k0:k1]
-        for j in range(m):
-            omega = _solid_operator(operator, keep, w_i, w_o, cx_i, cy_i, cx_o, cy_o, pre_i[j], pre_o[j],
-                                    rho_block[j], ux[j], uy[j], vx[j], vy[j])
-            out_i[j] = post_i[j] - b_cell[j] * (post_i[j] - pre_i[j]) + b_first[j] * omega
-            fx[j] -= b_first[j] * omega * cx_i
-            fy[j] -= b_first[j] * omega * cy_i
-    for j in range(m):
-        k = k0 + j
-        first = cell_start[k]
-        entry_force[first, 0] = fx[j]
-        entry_force[first, 1] = fy[j]
+def _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                   cell_weight, cell_velocity):
+    """B and the solid velocity of covered cell k (see :func:`cell_coupling`)."""
+    first = cell_start[k]
+    d = entry_disc[first]
+    vx = disc_velocity[d, 0] - disc_spin[d] * entry_arm[first, 1]
+    vy = disc_velocity[d, 1] + disc_spin[d] * entry_arm[first, 0]
+    eps = 0.0 + entry_fraction[first]
+    if cell_start[k + 1] - first > 1:  # shared: the fraction-weighted mean velocity of its discs
+        sx = entry_fraction[first] * vx
+        sy = entry_fraction[first] * vy
         for e in range(first + 1, cell_start[k + 1]):
-            b = b_cell[j] * entry_fraction[e] / eps_sum[j]
             d = entry_disc[e]
-            sx = disc_velocity[d, 0] - disc_spin[d] * entry_arm[e, 1]
-            sy = disc_velocity[d, 1] + disc_spin[d] * entry_arm[e, 0]
-            gx = 0.0
-            gy = 0.0
-            for i in range(q):
-                o = opposite[i]
-                omega = _solid_operator(operator, keep, w[i], w[o], c[i, 0], c[i, 1], c[o, 0], c[o, 1],
-                                        f_pre[i, k], f_pre[o, k], rho[k], u[0, k], u[1, k], sx, sy)
-                f_out[i, k] += b * omega
-                gx -= b * omega * c[i, 0]
-                gy -= b * omega * c[i, 1]
-            entry_force[e, 0] = gx
-            entry_force[e, 1] = gy
+            eps += entry_fraction[e]
+            sx += entry_fraction[e] * (disc_velocity[d, 0] - disc_spin[d] * entry_arm[e, 1])
+            sy += entry_fraction[e] * (disc_velocity[d, 1] + disc_spin[d] * entry_arm[e, 0])
+        vx = sx / eps
+        vy = sy / eps
+    cell_weight[k] = weight(min(1.0, eps), tau, weighting)
+    cell_velocity[0, k] = vx
+    cell_velocity[1, k] = vy
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _solid_collision_parallel(f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm,
-                              disc_velocity, disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force):
-    """:func:`solid_collision` in parallel over blocks of cells."""
-    for block in prange((f_pre.shape[1] + BLOCK - 1) // BLOCK):
-        _collide_block(block, f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm,
-                       disc_velocity, disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force)
-    return f_out, entry_force
+def _cell_coupling_parallel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
+                            weighting, cell_weight, cell_velocity):
+    """:func:`_cell_coupling` of every covered cell, in parallel."""
+    for k in prange(cell_weight.shape[0]):
+        _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
+                       weighting, cell_weight, cell_velocity)
+    return cell_weight, cell_velocity
 
 
 @njit(cache=True, error_model="numpy")
-def _solid_collision_serial(f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm,
-                            disc_velocity, disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force):
-    """:func:`solid_collision` on one thread."""
-    for block in range((f_pre.shape[1] + BLOCK - 1) // BLOCK):
-        _collide_block(block, f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm,
-                       disc_velocity, disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force)
-    return f_out, entry_force
+def _cell_coupling_serial(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
+                          weighting, cell_weight, cell_velocity):
+    """:func:`_cell_coupling` of every covered cell, on one thread."""
+    for k in range(cell_weight.shape[0]):
+        _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
+                       weighting, cell_weight, cell_velocity)
+    return cell_weight, cell_velocity
 
 
 #: Below this many box cells or coupled cells the serial variants run: a parallel launch costs more than the
@@ -426,40 +385,41 @@ def box_fractions(px, py, radius, box, offsets, method, subcells, fraction):
     return kernel(px, py, radius, box, offsets, method, subcells, fraction)
 
 
-def solid_collision(f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity,
-                    disc_spin, c, w, opposite, tau, weighting, operator, f_out=None, entry_force=None):
-    """The Noble-Torczynski collision on the coupled cells (one column of f per cell).
-
-    f_out = f_post + sum_s B_s Omega^S_s - B (f_post - f_pre): the fluid's own collision (and any forcing it
-    applied) is weighted by (1 - B), and each disc s covering the cell adds B_s Omega^S_s, where
-    B = B(min(1, sum_s eps_s), tau) and B_s = B eps_s / sum_s eps_s share the cell between discs.
-
-    Omega^S (operator NOBLE, Noble & Torczynski 1998, Eq. 8):
-        [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v_s)],
-    (operator SUPERPOSITION, Owen et al. 2011): feq_i(rho, v_s) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)],
-    with f = f_pre, u the velocity of the fluid's collision and v_s = v + omega x (x_cell - x_c).
-
-    Fills ``f_out`` (q, n) and ``entry_force`` (entries, 2), given or allocated here, with the result and the
-    force on each entry, -B_s sum_i Omega^S_i c_i (the momentum the solid term removes from the fluid; drag
-    points downstream). Every entry has eps > 0 (as :func:`group_by_cell` leaves them). Blocks of cells
-    (:func:`_collide_block`) run in parallel, or on one thread below PARALLEL_THRESHOLD cells.
-    """
-    f_out = np.empty_like(f_post) if f_out is None else f_out
-    entry_force = np.empty((entry_disc.shape[0], 2)) if entry_force is None else entry_force
-    kernel = _solid_collision_parallel if f_pre.shape[1] >= PARALLEL_THRESHOLD else _solid_collision_serial
-    return kernel(f_pre, f_post, rho, u, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity,
-                  disc_spin, c, w, opposite, tau, weighting, operator, f_out, entry_force)
+def cell_coupling(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                  cell_weight, cell_velocity):
+    """What the fluid needs per covered cell for the solid term (SupportsPartialSaturation): into ``cell_weight``
+    (n,) B = B(min(1, sum_s eps_s), tau) of the cell's summed fraction, capped at 1, and into ``cell_velocity``
+    (2, n) the solid velocity v_s = v + omega x (x_cell - x_c) of its disc, or for a cell shared by several discs
+    their fraction-weighted mean sum_s eps_s v_s / sum_s eps_s. Every entry has eps > 0 (as :func:`group_by_cell`
+    leaves them). Parallel over cells from PARALLEL_THRESHOLD cells."""
+    kernel = _cell_coupling_parallel if cell_weight.shape[0] >= PARALLEL_THRESHOLD else _cell_coupling_serial
+    return kernel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                  cell_weight, cell_velocity)
 
 
 @njit(cache=True, error_model="numpy")
-def load_per_disc(entry_disc, entry_arm, entry_force, count):
-    """Force (count, 2) and torque (count,) per disc: the sums over its entries of F_e and arm_e x F_e
-    (thesis Eqs. 2.42-2.43 with the sign of the momentum removed from the fluid)."""
+def load_per_disc(cell_start, entry_disc, entry_fraction, entry_arm, exchange, count):
+    """Force (count, 2) and torque (count,) per disc from the momentum ``exchange`` (2, n) each covered cell gave
+    the solid: a cell's exchange goes to its discs in proportion to their fractions, F_e = X eps_e / sum_s eps_s,
+    and each disc sums F_e and arm_e x F_e over its entries (thesis Eqs. 2.42-2.43 with the sign of the momentum
+    removed from the fluid)."""
     force = np.zeros((count, 2))
     torque = np.zeros(count)
-    for e in range(entry_disc.shape[0]):
-        d = entry_disc[e]
-        force[d, 0] += entry_force[e, 0]
-        force[d, 1] += entry_force[e, 1]
-        torque[d] += entry_arm[e, 0] * entry_force[e, 1] - entry_arm[e, 1] * entry_force[e, 0]
+    for k in range(exchange.shape[1]):
+        first = cell_start[k]
+        last = cell_start[k + 1]
+        eps = 0.0
+        if last - first > 1:
+            for e in range(first, last):
+                eps += entry_fraction[e]
+        for e in range(first, last):
+            fx = exchange[0, k]
+            fy = exchange[1, k]
+            if last - first > 1:
+                fx = fx * entry_fraction[e] / eps
+                fy = fy * entry_fraction[e] / eps
+            d = entry_disc[e]
+            force[d, 0] += fx
+            force[d, 1] += fy
+            torque[d] += entry_arm[e, 0] * fy - entry_arm[e, 1] * fx
     return force, torque

@@ -118,16 +118,32 @@ def stream_collide_serial(src, dst, ny, nx, rates, accel, field):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def boundary_pass(src, dst, table, parts, rates, accel, field, nx, capture_slot, captured):
+def boundary_pass(src, dst, table, parts, rates, accel, field, nx, coupled_slot, coupling):
     """:func:`.streaming.boundary_pass` with BGK, the cells split in ``parts`` contiguous parts run in parallel
     (:func:`.streaming.boundary_parts`: one per thread, one below a few hundred cells)."""
     n = table[0].shape[0]
     for part in prange(parts):
         streaming.boundary_pass(src, dst, table, n * part // parts, n * (part + 1) // parts, rates, accel, field,
-                                nx, capture_slot, captured)
+                                nx, coupled_slot, coupling)
 
 
 @njit(cache=True, error_model="numpy")
-def boundary_pass_serial(src, dst, table, rates, accel, field, nx, capture_slot, captured):
+def boundary_pass_serial(src, dst, table, rates, accel, field, nx, coupled_slot, coupling):
     """:func:`boundary_pass` in one part on one thread, without a parallel region (few boundary cells)."""
-    streaming.boundary_pass(src, dst, table, 0, table[0].shape[0], rates, accel, field, nx, capture_slot, captured)
+    streaming.boundary_pass(src, dst, table, 0, table[0].shape[0], rates, accel, field, nx, coupled_slot, coupling)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def stream_collide_coupled(src, dst, ny, nx, rates, accel, field, coupled_rows, coupling):
+    """:func:`stream_collide` with the coupled interior cells (``coupled_rows``, ``coupling``: see
+    :func:`.streaming.stream_collide_coupled_row`) collided with the solid term, parallel over rows."""
+    for y in prange(ny):
+        streaming.stream_collide_coupled_row(src, dst, np.int64(y), ny, nx, rates, accel, field, coupled_rows,
+                                             coupling)
+
+
+@njit(cache=True, error_model="numpy")
+def stream_collide_coupled_serial(src, dst, ny, nx, rates, accel, field, coupled_rows, coupling):
+    """:func:`stream_collide_coupled` on one thread, for small lattices."""
+    for y in range(ny):
+        streaming.stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled_rows, coupling)

@@ -5,7 +5,8 @@ State: two population buffers (9, P) holding post-collision populations (the cur
 step writes), in float64 or float32, padded planes (streaming.allocate_populations); ``f`` is the (9, ny, nx) view
 of the current one. Macroscopic fields are computed when asked, not stored. One step is the dense
 pull-stream-collide kernel over the whole lattice (periodic wrap) followed by the sparse boundary pass over the
-boundary cells and the capture of the coupled cells (see streaming.py). Lattice units inside, SI outside.
+boundary cells; with a coupler, the coupled (partially saturated) cells get the solid term inside those two
+passes (see streaming.py). Lattice units inside, SI outside.
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ _CORNERS = (("west", "south"), ("west", "north"), ("east", "south"), ("east", "n
 
 @attrs.frozen
 class CollisionOperator:
-    """What a collision operator brings to :class:`LatticeFluid`: ``kernels``, a module with the four loop
-    kernels bound to its collision (stream_collide, stream_collide_serial, boundary_pass, boundary_pass_serial;
-    see kernels.py), and
+    """What a collision operator brings to :class:`LatticeFluid`: ``kernels``, a module with the six loop
+    kernels bound to its collision (stream_collide, stream_collide_serial, boundary_pass, boundary_pass_serial,
+    stream_collide_coupled, stream_collide_coupled_serial; see kernels.py), and
     ``rates``, the named tuple its collision reads, built for the scene's tau and precision."""
 
     name: str
@@ -83,7 +84,7 @@ class LatticeFluid:
             boundary.attach(self)
         self._build_solids()
         self._build_link_table()
-        self.set_coupled_cells(np.zeros(0, dtype=np.int64))
+        self.set_coupled_cells(np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((2, 0)), "noble")
         self.set_equilibrium(density=self.units.rho0, velocity=(0.0, 0.0))
 
     @property
@@ -250,26 +251,26 @@ class LatticeFluid:
             self.accel = (self.dtype.type(0.0), self.dtype.type(0.0))
 
     def step(self) -> None:
-        """One time step: dense stream + collide, sparse boundary pass, coupled-cell capture."""
+        """One time step: dense stream + collide (with the coupled interior cells redone row by row), sparse
+        boundary pass (with the coupled boundary cells)."""
         ny, nx = self.shape
         src, dst = self._populations[self._current], self._populations[1 - self._current]
         ops, rates = self.operator.kernels, self.operator.rates
-        dense = ops.stream_collide if ny * nx >= PARALLEL_MIN_CELLS else ops.stream_collide_serial
-        dense(src, dst, ny, nx, rates, self.accel, self.force_field)
+        parallel = ny * nx >= PARALLEL_MIN_CELLS
+        if len(self._coupled_interior_rows[1]):
+            dense = ops.stream_collide_coupled if parallel else ops.stream_collide_coupled_serial
+            dense(src, dst, ny, nx, rates, self.accel, self.force_field, self._coupled_interior_rows, self._coupling)
+        else:
+            dense = ops.stream_collide if parallel else ops.stream_collide_serial
+            dense(src, dst, ny, nx, rates, self.accel, self.force_field)
         if len(self._cells):
             parts = streaming.boundary_parts(len(self._cells))
             if parts > 1:
                 ops.boundary_pass(src, dst, self._table, parts, rates, self.accel, self.force_field, nx,
-                                  self._capture_static, self._captured)
+                                  self._coupled_static_slot, self._coupling)
             else:
                 ops.boundary_pass_serial(src, dst, self._table, rates, self.accel, self.force_field, nx,
-                                         self._capture_static, self._captured)
-        interior = self._coupled_interior
-        if len(interior):
-            capture = streaming.capture_interior if len(interior) >= PARALLEL_MIN_CELLS // 8 else \
-                streaming.capture_interior_serial
-            capture(src, dst, ny, nx, interior, self._coupled_interior_slot, self.accel, self.force_field,
-                    self._captured)
+                                         self._coupled_static_slot, self._coupling)
         if len(self._solid_cells):
             streaming.set_rest(dst, self._solid_cells, 1.0)
         self._current = 1 - self._current
@@ -302,12 +303,15 @@ class LatticeFluid:
 
     def fields(self) -> dict[str, np.ndarray]:
         """SI fields (ny, nx): density [kg/m^3], pressure p - p0 = cs^2 (rho - rho0) [Pa], velocity_x/_y [m/s],
-        vorticity dv/dx - du/dy [1/s], solid (0/1). Coupled cells show the rho and u of their fluid collision."""
+        vorticity dv/dx - du/dy [1/s], solid (0/1). Coupled cells show the rho and u that the fluid's own collision
+        used at the last step (the half-force-corrected u of the pre-collision populations: the solid term changes
+        the populations that leave the cell, not the fluid's velocity there)."""
         rho, ux, uy = self.lattice_moments()
         if len(self._coupled_cells):
-            rho.ravel()[self._coupled_cells] = self._captured[2]
-            ux.ravel()[self._coupled_cells] = self._captured[3][0]
-            uy.ravel()[self._coupled_cells] = self._captured[3][1]
+            moments = self._coupling[3]
+            rho.ravel()[self._coupled_cells] = moments[0]
+            ux.ravel()[self._coupled_cells] = moments[1]
+            uy.ravel()[self._coupled_cells] = moments[2]
         scale = self.units.scale("velocity")
         vx, vy = ux * scale, uy * scale
         dx = self.units.dx
@@ -352,54 +356,71 @@ class LatticeFluid:
         return {o.name: (float(force[k, 0]), float(force[k, 1])) for k, o in enumerate(self.obstacles)}
 
     # -------------------------------------------------------------------------- SupportsPartialSaturation
-    def set_coupled_cells(self, cells) -> None:
-        """Cells (flat y * nx + x, unique) whose f_pre, f_post, rho, u the next step keeps for a coupler. Handing
-        over the same cells as last time costs one comparison."""
+    def set_coupled_cells(self, cells, weight, solid_velocity, operator: str) -> None:
+        """The partially saturated cells of the next step (SupportsPartialSaturation): flat y * nx + x, unique, with
+        B (n,) and the solid velocity (2, n) per cell and the solid operator ("noble" or "superposition").
+        ``weight`` and ``solid_velocity`` are read by the next step, so the caller must leave them alone until it
+        is done; ``cells`` are copied. Handing over the same cells as last time costs one comparison."""
         cells = np.ascontiguousarray(cells, dtype=np.int64).ravel()
+        if operator not in streaming.SOLID_OPERATORS:
+            raise ValueError(f"solid operator must be one of {sorted(streaming.SOLID_OPERATORS)}, not {operator!r}")
         previous = getattr(self, "_coupled_cells", None)
-        if previous is not None and np.array_equal(previous, cells):
-            return
+        if previous is None or not np.array_equal(previous, cells):
+            self._index_coupled_cells(cells)
+        m = cells.size
+        weight = np.ascontiguousarray(weight, dtype=np.float64)
+        solid_velocity = np.ascontiguousarray(solid_velocity, dtype=np.float64)
+        if weight.shape != (m,) or solid_velocity.shape != (2, m):
+            raise ValueError(f"{m} coupled cells need B of shape ({m},) and a solid velocity of shape (2, {m}), not "
+                             f"{weight.shape} and {solid_velocity.shape}")
+        exchange, moments = self._exchange_arrays(m)
+        self._coupling = streaming.coupling_arrays(weight, solid_velocity, exchange, moments, operator, self.tau)
+
+    def _index_coupled_cells(self, cells) -> None:
+        """Split new coupled cells into those of the sparse pass (slot per boundary cell) and the interior ones
+        (by row, for the dense pass)."""
         if cells.size and (cells.min() < 0 or cells.max() >= self.solid.size):
             raise ValueError(f"coupled cells must lie in [0, {self.solid.size})")
         if cells.size and len(self._solid_cells) and self.solid.ravel()[cells].any():
             raise ValueError("coupled cells must not be inside a fixed obstacle")
+        ny, nx = self.shape
         m = cells.size
-        slots = np.arange(m, dtype=np.int64)
-        static = self._static_index[cells]
-        on_boundary = static >= 0
-        on_zou_he = np.flatnonzero(on_boundary)[self._table[3][static[on_boundary]] != 0]
+        store = self._kept("_coupled_index_store", 4 * m + ny + 1 + len(self._cells), np.int64)
+        coupled, row_cells, row_slots, row, boundary_slot = (store[:m], store[m:2 * m], store[2 * m:3 * m],
+                                                             store[3 * m:4 * m], store[4 * m:4 * m + len(self._cells)])
+        row_start = store[4 * m + len(self._cells):]
+        interior = streaming.index_coupled_cells(cells, self._static_index, nx, ny, boundary_slot, row_start,
+                                                 row_cells, row_slots, row)
+        on_zou_he = np.flatnonzero((boundary_slot >= 0) & (self._table[3] != 0))
         if on_zou_he.size:
-            y, x = divmod(int(cells[on_zou_he[0]]), self.shape[1])
+            y, x = divmod(int(self._cells[on_zou_he[0]]), nx)
             raise SceneError("particles.discs", self.where(y, x),
                              "a particle covers a cell of a Zou-He side, where the boundary rule and the solid term "
                              "would both set the unknown populations; keep particles at least one cell away from "
                              "Zou-He sides")
-        self._capture_static = np.full(len(self._cells), -1, dtype=np.int64)
-        self._capture_static[static[on_boundary]] = slots[on_boundary]
-        self._coupled_cells = cells.copy()  # the caller may reuse its array for the next step's cells
-        self._coupled_interior = cells[~on_boundary]
-        self._coupled_interior_slot = slots[~on_boundary]
-        self._captured = self._capture_arrays(m)
+        self._coupled_static_slot = boundary_slot
+        coupled[:] = cells  # the caller may reuse its array for the next step's cells
+        self._coupled_cells = coupled
+        self._coupled_interior_rows = (row_start, row_cells[:interior], row_slots[:interior])
 
-    def _capture_arrays(self, m: int) -> tuple:
-        """(f_pre (9, m), f_post (9, m), rho (m,), u (2, m)), C-contiguous views of storage kept between steps
-        and grown by half when too small (disc covers change by a few cells per step)."""
-        store = getattr(self, "_capture_store", None)
-        if store is None or store.size < 21 * m:
-            store = np.zeros(21 * max(m + m // 2, 16), dtype=self.dtype)
-            self._capture_store = store
-        return (store[:9 * m].reshape(Q, m), store[9 * m:18 * m].reshape(Q, m), store[18 * m:19 * m],
-                store[19 * m:21 * m].reshape(2, m))
+    def _kept(self, name: str, size: int, dtype) -> np.ndarray:
+        """The first ``size`` elements of storage ``name`` kept between steps, grown by half when too small (the
+        coupled cells change by a few at each step; fresh arrays cost more in page faults than their use)."""
+        store = getattr(self, name, None)
+        if store is None or store.size < size:
+            store = np.zeros(size + size // 2 + 16, dtype=dtype)
+            setattr(self, name, store)
+        return store[:size]
 
-    def coupled_populations(self):
-        """(f_pre, f_post, rho, u) of the coupled cells after the last step, shapes (9, n), (9, n), (n,), (2, n)."""
-        return self._captured
+    def _exchange_arrays(self, m: int) -> tuple:
+        """(exchange (2, m), rho/ux/uy (3, m)) that the step writes, float64 views of kept storage."""
+        store = self._kept("_exchange_store", 5 * m, np.float64)
+        return store[:2 * m].reshape(2, m), store[2 * m:].reshape(3, m)
 
-    def set_coupled_post_collision(self, f_post) -> None:
-        """Replace the post-collision populations of the coupled cells (9, n); the next streaming reads them."""
-        scatter = streaming.scatter_columns if self._coupled_cells.size >= PARALLEL_MIN_CELLS // 8 else \
-            streaming.scatter_columns_serial
-        scatter(self._populations[self._current], self._coupled_cells, np.asarray(f_post))
+    def coupled_exchange(self) -> np.ndarray:
+        """After ``step()``: the momentum each coupled cell gave the solid, -B sum_i Omega^S_i c_i (2, n), lattice
+        units (per unit depth and time step)."""
+        return self._coupling[2]
 
 
 def build_fluid(context, params, operator=None) -> LatticeFluid:

@@ -16,8 +16,12 @@ The arrays hold *post-collision* populations f*(t). One step reads f*(t) from ``
   sides): their pull is redone link by link from a precomputed table (plain pull, bounce-back with an optional
   moving-wall term, zero-gradient outflow), Zou-He fixes the unknown populations, and the same collision runs
   again. Cost proportional to the boundary cells.
-* :func:`capture_interior` — pre- and post-collision populations, rho and u of the coupled cells away from the
-  boundaries, for a coupler (those on a boundary are captured by the sparse pass).
+* :func:`stream_collide_coupled_row` — the dense pass over a row that holds coupled (partially saturated)
+  cells, for a coupler: the row as above, then each coupled cell of the row away from the boundaries redone while
+  the row is still in the cache (:func:`_saturate_coupled_cell`: pulled again from ``src``, the fluid's collision
+  read back, the solid term of :func:`solid_collision` written over it). Coupled cells on a boundary get the solid term
+  in the sparse pass. Redoing the cells in a second pass after the dense one cost 200 ns per cell on a 1024^2
+  lattice (every access a cache miss) against 14 ns per cell for the dense pass itself.
 
 The collision is chosen by the type of ``rates``, a named tuple each operator defines and registers with
 :func:`register_collision`: numba resolves :func:`collide` at compile time (``numba.extending.overload``) and
@@ -250,35 +254,30 @@ def pull_links(src, cell, links, wall, f):
 
 
 @njit(error_model="numpy", inline="always")
-def collide_store(f, dst, cell, y, x, rates, accel, field, slot, captured):
-    """Collide one cell's pre-collision populations ``f`` (length 9), store f* in column ``cell`` of ``dst``
-    (cell < 0: do not store) and, for slot >= 0, keep f_pre, f_post, rho, u in that column of ``captured``
-    = (f_pre (9, n), f_post (9, n), rho (n,), u (2, n))."""
+def collide_store(f, dst, cell, y, x, rates, accel, field, slot, coupling):
+    """Collide one cell's pre-collision populations ``f`` (length 9) and store f* in column ``cell`` of ``dst``;
+    for slot >= 0 the cell is coupled and gets the solid term of entry ``slot`` of ``coupling``
+    (:func:`store_partially_saturated`)."""
     if accel is None:
         g, rho, ux, uy = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates, None)
     else:
         g, rho, ux, uy = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates,
                                  cell_forcing(accel, field, y, x))
-    if cell >= 0:
+    if slot >= 0:
+        store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling)
+    else:
         for i in range(9):
             dst[i, cell] = g[i]
-    if slot >= 0:
-        captured[2][slot] = rho
-        captured[3][0, slot] = ux
-        captured[3][1, slot] = uy
-        for i in range(9):
-            captured[0][i, slot] = f[i]
-            captured[1][i, slot] = g[i]
 
 
 @njit(error_model="numpy")
-def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, capture_slot, captured):
+def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, coupled_slot, coupling):
     """The sparse pass over the listed cells start <= k < stop: redo pull, Zou-He and collision.
 
     ``table`` = (cells, links, wall, zh_kind, zh_normal, zh_value): per listed cell k its flat index, link table
     ``links[k]``/``wall[k]`` (see :func:`pull_links`), ``zh_kind[k]`` (0 none, 1 velocity, 2 pressure) with inward
-    normal ``zh_normal[k]`` and ``zh_value[k]``. Cells with ``capture_slot[k]`` >= 0 are coupled: their f_pre,
-    f_post, rho and u go to that column of ``captured``. ``field`` is None or (2, ny, nx).
+    normal ``zh_normal[k]`` and ``zh_value[k]``. Cells with ``coupled_slot[k]`` >= 0 are coupled: they get the
+    solid term of that entry of ``coupling`` (:func:`store_partially_saturated`). ``field`` is None or (2, ny, nx).
     """
     cells, links, wall, zh_kind, zh_normal, zh_value = table
     f = np.empty(9, dtype=src.dtype)
@@ -288,7 +287,7 @@ def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, capture
         if zh_kind[k] != 0:
             zou_he(f, zh_value[k], zh_normal[k, 0], zh_normal[k, 1], zh_kind[k])
         y = cell // nx
-        collide_store(f, dst, cell, y, cell - y * nx, rates, accel, field, capture_slot[k], captured)
+        collide_store(f, dst, cell, y, cell - y * nx, rates, accel, field, coupled_slot[k], coupling)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -305,47 +304,196 @@ def column_moments(populations, column):
     return rho, jx, jy
 
 
-@njit(cache=True, error_model="numpy")
-def _capture_cell(src, dst, ny, nx, cell, slot, accel, field, captured):
-    """One coupled cell away from any boundary, after the dense pass: f_pre pulled (periodic) from ``src``,
-    f_post read from ``dst`` (the dense pass wrote it), rho and the half-force-corrected u of its collision.
-    The neighbours wrap by comparison, not by modulo (18 integer divisions per cell cost more than the rest)."""
-    y = cell // nx
-    x = cell - y * nx
+# ------------------------------------------------------------------------------ partially saturated cells
+#: Solid collision operators of a partially saturated cell: Noble & Torczynski's (1998) bounce-back of the
+#: non-equilibrium part, or the superposition operator that Owen et al. (2011) compare with it (Holdych 2003).
+SOLID_OPERATORS = {"noble": 0, "superposition": 1}
+OPERATOR_NOBLE = SOLID_OPERATORS["noble"]
+
+
+def coupling_arrays(weight, solid_velocity, exchange, moments, operator: str, tau: float) -> tuple:
+    """The ``coupling`` tuple the kernels read: (B (n,), solid velocity (2, n), exchange (2, n) and rho, ux, uy
+    (3, n) written by the step, the operator's code, 1 - 1/tau), float64 arrays, lattice units."""
+    return (weight, solid_velocity, exchange, moments, np.int64(SOLID_OPERATORS[operator]), 1.0 - 1.0 / tau)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _solid_pair(f_i, f_o, g_i, g_o, w, cu, cv, rho, uu, vv, b, noble, keep):
+    """The solid term on the pair of opposite directions i, o = opp(i) (weight w, c_i.u = cu, c_i.v = cv): the
+    populations f*_i, f*_o of :func:`solid_collision` and Omega^S_i - Omega^S_o (times c_i: their momentum).
+
+    With feq_i(rho, a) = w rho [E(a) + 3 c_i.a], E(a) = 1 + 9/2 (c_i.a)^2 - 3/2 a.a (thesis Eq. 2.11; feq_o has
+    -c_i), the noble operator is Omega^S_i = S + A, Omega^S_o = S - A with S = w rho [E(v) - E(u)] and
+    A = f_o - f_i + 3 w rho (c_i.u + c_i.v): 20 operations per pair instead of 40."""
+    wr = w * rho
+    if noble:
+        even = wr * (4.5 * (cv * cv - cu * cu) - 1.5 * (vv - uu))
+        odd = f_o - f_i + 3.0 * wr * (cu + cv)
+        omega_i = even + odd
+        omega_o = even - odd
+    else:
+        even_u = 1.0 + 4.5 * cu * cu - 1.5 * uu
+        even_v = 1.0 + 4.5 * cv * cv - 1.5 * vv
+        omega_i = keep * (f_i - wr * (even_u + 3.0 * cu)) - (f_i - wr * (even_v + 3.0 * cv))
+        omega_o = keep * (f_o - wr * (even_u - 3.0 * cu)) - (f_o - wr * (even_v - 3.0 * cv))
+    return (g_i - b * (g_i - f_i) + b * omega_i, g_o - b * (g_o - f_o) + b * omega_o, omega_i - omega_o)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solid_collision(f, g, rho, ux, uy, b, vx, vy, noble, keep):
+    """The partially saturated collision of one cell (Noble & Torczynski 1998):
+
+        f*_i = g_i - B (g_i - f_i) + B Omega^S_i,
+
+    f the pre-collision populations (9-tuple), g the fluid's own collision of them (forcing included: the fluid's
+    collision is weighted by 1 - B), rho and u the moments of that collision (u half-force corrected), B and the
+    solid velocity v given. Omega^S (``noble`` True, else the superposition operator):
+
+        noble:          [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v)]             (N&T Eq. 8)
+        superposition:  feq_i(rho, v) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)]      (Owen et al. 2011)
+
+    with ``keep`` = 1 - 1/tau. Both conserve mass. Returns (f* as a 9-tuple, and the momentum the solid receives,
+    -B sum_i Omega^S_i c_i, as mx, my). Computed in float64 whatever the populations' precision."""
+    rho = np.float64(rho)
+    ux = np.float64(ux)
+    uy = np.float64(uy)
+    uu = ux * ux + uy * uy
+    vv = vx * vx + vy * vy
+    w_a = 1.0 / 9.0
+    w_d = 1.0 / 36.0
+    rest = _solid_pair(f[0], f[0], g[0], g[0], 4.0 / 9.0, 0.0, 0.0, rho, uu, vv, b, noble, keep)
+    east = _solid_pair(f[1], f[3], g[1], g[3], w_a, ux, vx, rho, uu, vv, b, noble, keep)
+    north = _solid_pair(f[2], f[4], g[2], g[4], w_a, uy, vy, rho, uu, vv, b, noble, keep)
+    north_east = _solid_pair(f[5], f[7], g[5], g[7], w_d, ux + uy, vx + vy, rho, uu, vv, b, noble, keep)
+    north_west = _solid_pair(f[6], f[8], g[6], g[8], w_d, uy - ux, vy - vx, rho, uu, vv, b, noble, keep)
+    mx = -b * (east[2] + north_east[2] - north_west[2])
+    my = -b * (north[2] + north_east[2] + north_west[2])
+    return ((rest[0], east[0], north[0], east[1], north[1], north_east[0], north_west[0], north_east[1],
+             north_west[1]), mx, my)
+
+
+@njit(error_model="numpy", inline="always")
+def _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, noble, keep):
+    """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked."""
+    out, mx, my = solid_collision((f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]), g, rho, ux, uy,
+                                  weight[slot], velocity[0, slot], velocity[1, slot], noble, keep)
+    dst[0, cell] = out[0]  # literal indices: a loop index into a tuple costs a copy of it per access
+    dst[1, cell] = out[1]
+    dst[2, cell] = out[2]
+    dst[3, cell] = out[3]
+    dst[4, cell] = out[4]
+    dst[5, cell] = out[5]
+    dst[6, cell] = out[6]
+    dst[7, cell] = out[7]
+    dst[8, cell] = out[8]
+    exchange[0, slot] = mx
+    exchange[1, slot] = my
+    moments[0, slot] = rho
+    moments[1, slot] = ux
+    moments[2, slot] = uy
+
+
+@njit(error_model="numpy")
+def store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling):
+    """Store :func:`solid_collision` of a cell in column ``cell`` of ``dst``, with B and the solid velocity of
+    entry ``slot`` of ``coupling`` (:func:`coupling_arrays`); record in that entry the momentum the solid
+    receives and rho, ux, uy. A call per cell (the sparse pass): numba 0.68 lost the stores into the arrays of
+    ``coupling`` when the tuple was unpacked in a function inlined at the IR level."""
+    weight, velocity, exchange, moments, operator, keep = coupling
+    _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, operator == OPERATOR_NOBLE,
+                 keep)
+
+
+@njit(error_model="numpy", inline="always")
+def _saturate_coupled_cell(src, dst, ny, nx, y, cell, slot, accel, field, weight, velocity, exchange, moments,
+                           noble, keep):
+    """One coupled cell away from any boundary, just after the dense pass over its row: f pulled again (periodic)
+    from ``src``, the fluid's collision g read back from ``dst`` (both still in the cache), rho and the
+    half-force-corrected u = (sum_i f_i c_i + F/2) / rho of that collision recomputed (the contract of every
+    operator's collision), and the solid term of entry ``slot`` stored over g (:func:`_store_solid`). Not
+    redoing the collision keeps this independent of the operator. The neighbours wrap by comparison, not by
+    modulo (integer divisions cost more than the rest); the caller knows the row y of the cell."""
     row = y * nx
+    x = cell - row
     south = (y - 1 if y > 0 else ny - 1) * nx  # the row the populations with c_y = +1 come from
     north = (y + 1 if y < ny - 1 else 0) * nx
     west = x - 1 if x > 0 else nx - 1
     east = x + 1 if x < nx - 1 else 0
-    sources = (row + x, row + west, south + x, row + east, north + x, south + west, south + east, north + east,
-               north + west)
-    f_pre, f_post, rho_out, u_out = captured
-    for i in range(9):
-        f_pre[i, slot] = src[i, sources[i]]
-        f_post[i, slot] = dst[i, cell]
-    rho, jx, jy = column_moments(f_pre, slot)
+    f = (src[0, row + x], src[1, row + west], src[2, south + x], src[3, row + east], src[4, north + x],
+         src[5, south + west], src[6, south + east], src[7, north + east], src[8, north + west])
+    g = (dst[0, cell], dst[1, cell], dst[2, cell], dst[3, cell], dst[4, cell], dst[5, cell], dst[6, cell],
+         dst[7, cell], dst[8, cell])
+    rho = 0.0 + f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8]
+    jx = 0.0 + f[1] - f[3] + f[5] - f[6] - f[7] + f[8]
+    jy = 0.0 + f[2] - f[4] + f[5] + f[6] - f[7] - f[8]
     if accel is not None:
         forcing = cell_forcing(accel, field, y, x)
         jx += 0.5 * (rho * forcing[0] + forcing[2])
         jy += 0.5 * (rho * forcing[1] + forcing[3])
-    rho_out[slot] = rho
-    u_out[0, slot] = jx / rho
-    u_out[1, slot] = jy / rho
+    _store_solid(f, g, rho, jx / rho, jy / rho, dst, cell, slot, weight, velocity, exchange, moments, noble, keep)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def capture_interior(src, dst, ny, nx, cells, slots, accel, field, captured):
-    """:func:`_capture_cell` for the listed coupled cells (slot ``slots[k]``), parallel over the cells. The
-    collision is not redone, so this serves every operator."""
-    for k in numba.prange(cells.shape[0]):
-        _capture_cell(src, dst, ny, nx, cells[k], slots[k], accel, field, captured)
+@njit(error_model="numpy")
+def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled_rows, coupling):
+    """:func:`stream_collide_row` of row y, then :func:`_saturate_coupled_cell` for the coupled interior cells of
+    that row: ``coupled_rows`` = (row_start (ny + 1,), cells, slots) from :func:`index_coupled_cells`. The cells are
+    inlined, with the arrays passed one by one: a function call per cell with the arrays as arguments cost
+    ~150 ns (reference counts of each array)."""
+    stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
+    row_start, cells, slots = coupled_rows
+    weight, velocity, exchange, moments, operator, keep = coupling
+    noble = operator == OPERATOR_NOBLE
+    for k in range(row_start[y], row_start[y + 1]):
+        _saturate_coupled_cell(src, dst, ny, nx, y, cells[k], slots[k], accel, field, weight, velocity,
+                               exchange, moments, noble, keep)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def row_of(cell, nx, inverse_nx):
+    """cell // nx without the integer division (40 cycles, as much as the rest of a cell's bookkeeping): the
+    product with 1/nx, rounded down, then corrected by one where the rounding of the product crossed a row."""
+    y = np.int64((cell + 0.5) * inverse_nx)
+    if y * nx > cell:
+        y -= 1
+    elif (y + 1) * nx <= cell:
+        y += 1
+    return y
 
 
 @njit(cache=True, error_model="numpy")
-def capture_interior_serial(src, dst, ny, nx, cells, slots, accel, field, captured):
-    """:func:`capture_interior` on one thread, for few cells."""
+def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, row_cells, row_slots, row):
+    """Split the coupled ``cells`` (flat, unique; entry k is slot k) between the sparse pass and the dense one,
+    in one pass over them, into arrays the caller keeps between steps: ``boundary_slot`` the slot of each listed
+    boundary cell (-1: not coupled), from ``boundary_index`` (lattice-sized: a cell's place in the boundary list,
+    or -1); and the interior ones sorted by row, stably (a counting sort): the cells of row y and their slots are
+    ``row_cells``/``row_slots[row_start[y]:row_start[y + 1]]`` (``row_start`` (ny + 1,)). ``row`` is scratch
+    (room for every cell). Returns the number of interior cells."""
+    boundary_slot[:] = -1
+    row_start[:] = 0
+    inverse_nx = 1.0 / nx
+    interior = 0
     for k in range(cells.shape[0]):
-        _capture_cell(src, dst, ny, nx, cells[k], slots[k], accel, field, captured)
+        listed = boundary_index[cells[k]] if boundary_slot.shape[0] else -1  # the lattice-sized lookup if needed
+        if listed >= 0:
+            boundary_slot[listed] = k
+            row[k] = -1
+        else:
+            y = row_of(cells[k], nx, inverse_nx)
+            row[k] = y
+            row_start[y + 1] += 1
+            interior += 1
+    for y in range(ny):
+        row_start[y + 1] += row_start[y]
+    for k in range(cells.shape[0]):  # row_start[y] is the next free place of row y meanwhile
+        y = row[k]
+        if y >= 0:
+            row_cells[row_start[y]] = cells[k]
+            row_slots[row_start[y]] = k
+            row_start[y] += 1
+    for y in range(ny, 0, -1):
+        row_start[y] = row_start[y - 1]
+    row_start[0] = 0
+    return interior
 
 
 # ------------------------------------------------------------------------------- operator-free kernels
@@ -355,22 +503,6 @@ def set_rest(buffer, cells, rho):
     for k in range(cells.shape[0]):
         for i in range(9):
             buffer[i, cells[k]] = W[i] * rho
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def scatter_columns(buffer, cells, values):
-    """buffer[:, cells[k]] = values[:, k] for a (9, P) buffer, parallel over k."""
-    for k in numba.prange(cells.shape[0]):
-        for i in range(9):
-            buffer[i, cells[k]] = values[i, k]
-
-
-@njit(cache=True, error_model="numpy")
-def scatter_columns_serial(buffer, cells, values):
-    """:func:`scatter_columns` on one thread."""
-    for k in range(cells.shape[0]):
-        for i in range(9):
-            buffer[i, cells[k]] = values[i, k]
 
 
 @njit(cache=True, error_model="numpy")
