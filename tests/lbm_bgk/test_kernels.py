@@ -219,6 +219,27 @@ def test_boundary_pass_applies_the_solid_term_on_coupled_cells(operator):
     np.testing.assert_allclose(out[:, 5], post[:, 1], rtol=0, atol=1e-15)
 
 
+def test_float32_coupled_cells_agree_with_float64():
+    """float32 populations: the solid term computes in float64 from the float32 pull and collision and stores in
+    float32, so the result is the float64 one to float32 round-off: the input populations (~0.5, ulp 3e-8) are
+    rounded, the collision mixes them and the store rounds again; 2e-7 as for the dense pass alone above."""
+    rng = np.random.default_rng(14)
+    ny, nx, tau = 4, 6, 0.8
+    f = random_state(rng, ny, nx)
+    cells = np.array([3, 9, 22])
+    coupling = coupling_of(rng, 3, "noble", tau)
+    results = []
+    for dtype in (np.float64, np.float32):
+        src, dst, _, out = buffers(f, dtype)
+        accel = (dtype(1e-4), dtype(0.0))
+        kernels.stream_collide_coupled_serial(src, dst, ny, nx, kernels.BGKRates(dtype(1 / tau)), accel, None,
+                                              coupled_rows(cells, ny, nx), coupling)
+        results.append((out.reshape(9, -1)[:, cells].astype(float), coupling[2].copy()))
+    np.testing.assert_allclose(results[1][0], results[0][0], rtol=0, atol=2e-7)
+    np.testing.assert_allclose(results[1][1], results[0][1], rtol=0, atol=2e-7)
+    assert np.abs(results[1][1]).max() > 1e-3  # the exchange is far above that tolerance
+
+
 def test_solid_term_vanishes_for_a_solid_moving_with_the_fluid():
     """At equilibrium with u = v the fluid's collision leaves f alone and so does the solid term: no exchange."""
     ny, nx = 3, 4
