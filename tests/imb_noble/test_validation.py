@@ -91,10 +91,13 @@ def test_periodic_array_drag_matches_the_bounce_back_obstacle(reynolds):
     # exist for this array at finite Re; the like-for-like reference is the same array with the lbm_bgk
     # bounce-back obstacle, an independent boundary treatment. Each places the wall within about 0.2 cells of
     # r = 6 (3 % of d); Cd of a bluff body falls more slowly than 1/d, so the two must agree to 3 %
-    # (measured at Re = 10: 3.31 vs 3.33). The array's Cd also exceeds the isolated cylinder's (White's fit)
-    # because of the 8.3 d spacing across the flow.
+    # (measured at Re = 10: 3.31 vs 3.33). At Re = 10 the array's Cd also exceeds the isolated cylinder's (White's
+    # fit, 3.15) because of the 8.3 d spacing across the flow. At Re = 40 it need not: each disc also sits in the
+    # wake of the one 41.7 d upstream (periodic along x), which shields it, and the long Re = 40 wake has not
+    # recovered there (measured: 1.49 against White's 1.86, with the bounce-back obstacle within 3 % of it).
     re_imb, cd_imb = periodic_array_cd(reynolds, True)
     re_bb, cd_bb = periodic_array_cd(reynolds, False)
     assert abs(re_imb / re_bb - 1) < 0.02
     assert abs(cd_imb / cd_bb - 1) < 0.03
-    assert cd_imb > white_cylinder_cd(re_imb)
+    if reynolds < 20:
+        assert cd_imb > white_cylinder_cd(re_imb)
