@@ -345,7 +345,8 @@ def _get_array(nc, name: str) -> np.ndarray:
     var = nc.variables[name]
     var.set_auto_maskandscale(False)
     data = np.asarray(var[...]) if var.size else np.empty(var.shape, var.dtype)
-    return np.ascontiguousarray(data.astype(np.dtype(var.getncattr("dtype")), copy=False))
+    # np.asarray(order="C"), not np.ascontiguousarray: that one returns 0-d arrays (saved numpy scalars) as (1,)
+    return np.asarray(data.astype(np.dtype(var.getncattr("dtype")), copy=False), order="C")
 
 
 def _without_free_run_keys(scene: dict) -> dict:
