@@ -23,15 +23,40 @@ OPERATORS = ["lbm_trt", "lbm_mrt"]
 WALLS_SN = ("bounce_back", {"sides": ["south", "north"]})
 
 
+#: The collision-operator name each fluid component builds (hybrid2d_lbm_mrt.plugin).
+OPERATOR_NAMES = {"lbm_bgk": "bgk", "lbm_trt": "trt", "lbm_mrt": "mrt"}
+
+
+class SwappedSolver:
+    """What the ``operator`` fixture did: the fluid component it swapped in, and the collision operator of every
+    fluid the reused test functions built."""
+
+    def __init__(self, solver, monkeypatch, modules):
+        self.solver = solver
+        self.expected = {OPERATOR_NAMES[solver]}
+        self.built = []
+        for module in modules:
+            monkeypatch.setattr(module, "Simulation", self.simulation)
+
+    def simulation(self, scene, registry=None):
+        """The patched ``Simulation``: the scene with its fluid solved by the swapped component."""
+        sim = Simulation(scene.with_fluid_solver(self.solver), registry)
+        self.built.append(sim.fluid.operator.name)
+        return sim
+
+    def run(self, reused):
+        """Run an lbm_bgk or imb_noble test function or helper (a test asserts its own tolerances); returns what it
+        returned and the set of collision operators of the fluids it built. The caller checks that set against
+        ``expected``: a helper that built its Simulation outside the patched modules would otherwise rerun BGK
+        unnoticed (the set is then empty or {"bgk"})."""
+        result = reused()
+        return result, set(self.built)
+
+
 @pytest.fixture(params=OPERATORS)
 def operator(request, monkeypatch):
     """Run the lbm_bgk and imb_noble validation functions with TRT or MRT (default options)."""
-    def simulation(scene, registry=None):
-        return Simulation(scene.with_fluid_solver(request.param), registry)
-
-    for module in (bgk_validation, bgk_flows, bgk_solver, imb_validation):
-        monkeypatch.setattr(module, "Simulation", simulation)
-    return request.param
+    return SwappedSolver(request.param, monkeypatch, (bgk_validation, bgk_flows, bgk_solver, imb_validation))
 
 
 def poiseuille(solver, tau, magic, H=8, a=1e-5):
@@ -114,60 +139,59 @@ def test_mrt_couette_is_exact_with_s_e_equal_to_s_nu_and_off_by_mach_squared_oth
 @pytest.mark.full
 def test_trt_couette(monkeypatch):
     """lbm_bgk's Couette test (exact to round-off, 1e-13 U) with TRT (20 s: it runs through the scheduler)."""
-    monkeypatch.setattr(bgk_validation, "Simulation", lambda scene, registry=None: Simulation(
-        scene.with_fluid_solver("lbm_trt"), registry))
-    bgk_validation.test_couette_is_exact_to_round_off()
+    swap = SwappedSolver("lbm_trt", monkeypatch, (bgk_validation,))
+    assert swap.run(bgk_validation.test_couette_is_exact_to_round_off)[1] == swap.expected
 
 
 def test_taylor_green(operator):
-    bgk_validation.test_taylor_green_converges_at_second_order()
+    assert operator.run(bgk_validation.test_taylor_green_converges_at_second_order)[1] == operator.expected
 
 
 def test_poiseuille_zou_he(operator):
-    bgk_validation.test_poiseuille_zou_he_inlet_pressure_outlet()
+    assert operator.run(bgk_validation.test_poiseuille_zou_he_inlet_pressure_outlet)[1] == operator.expected
 
 
 def test_closed_box_mass(operator):
-    bgk_solver.test_closed_box_keeps_its_mass_over_10000_steps()
+    assert operator.run(bgk_solver.test_closed_box_keeps_its_mass_over_10000_steps)[1] == operator.expected
 
 
 @pytest.mark.filterwarnings("ignore:.*Mach")
 def test_cavity_re100(operator):
-    bgk_flows.test_lid_driven_cavity_re100_against_marchi()
+    assert operator.run(bgk_flows.test_lid_driven_cavity_re100_against_marchi)[1] == operator.expected
 
 
 @pytest.mark.full
 def test_schafer_turek_2d1_quick(operator):
-    bgk_flows.test_schafer_turek_2d1_quick()
+    assert operator.run(bgk_flows.test_schafer_turek_2d1_quick)[1] == operator.expected
 
 
 @pytest.mark.full
 @pytest.mark.filterwarnings("ignore:.*Mach")
 def test_thesis_cylinder_quick(operator):
-    bgk_flows.test_thesis_cylinder_quick()
+    assert operator.run(bgk_flows.test_thesis_cylinder_quick)[1] == operator.expected
 
 
 @pytest.mark.full
 @pytest.mark.filterwarnings("ignore:.*Mach")
 def test_cavity_re1000(operator):
-    bgk_flows.test_lid_driven_cavity_re1000_against_ghia()
+    assert operator.run(bgk_flows.test_lid_driven_cavity_re1000_against_ghia)[1] == operator.expected
 
 
 @pytest.mark.full
 def test_schafer_turek_2d1_full(operator):
-    bgk_flows.test_schafer_turek_2d1_full()
+    assert operator.run(bgk_flows.test_schafer_turek_2d1_full)[1] == operator.expected
 
 
 @pytest.mark.full
 @pytest.mark.filterwarnings("ignore:.*Mach")
 def test_schafer_turek_2d2_strouhal(operator):
-    bgk_flows.test_schafer_turek_2d2_strouhal()
+    assert operator.run(bgk_flows.test_schafer_turek_2d2_strouhal)[1] == operator.expected
 
 
 @pytest.mark.full
 @pytest.mark.filterwarnings("ignore:.*Mach")
 def test_thesis_cylinder_recirculation_full(operator):
-    bgk_flows.test_thesis_cylinder_recirculation_full()
+    assert operator.run(bgk_flows.test_thesis_cylinder_recirculation_full)[1] == operator.expected
 
 
 # ------------------------------------------------------------------------------ imb_noble coupling, reused
@@ -175,9 +199,10 @@ def coupled_pair(monkeypatch, solver, measure):
     """``measure()`` (an imb_noble validation helper) with lbm_bgk and with ``solver``."""
     values = []
     for name in ("lbm_bgk", solver):
-        monkeypatch.setattr(imb_validation, "Simulation", lambda scene, registry=None, name=name: Simulation(
-            scene.with_fluid_solver(name), registry))
-        values.append(measure())
+        swap = SwappedSolver(name, monkeypatch, (imb_validation,))
+        value, ran = swap.run(measure)
+        assert ran == swap.expected, (name, ran)
+        values.append(value)
     return values
 
 
