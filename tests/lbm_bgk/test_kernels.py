@@ -34,6 +34,18 @@ def test_allocation_spaces_the_planes_across_a_page():
         assert both.shape[2] >= 1024 * 1024 and both[0].flags.c_contiguous
 
 
+def test_allocation_spreads_large_planes_across_a_mebibyte():
+    """Planes of 8 MiB or more (2048^2 float32 and float64; np.zeros maps them lazily) also start at least 32 KiB
+    apart modulo 1 MiB, still at their own offsets modulo 4 KiB, and pad by less than 1/8 of a plane."""
+    for dtype in (np.float64, np.float32):
+        both = streaming.allocate_populations(2048, 2048, dtype)
+        starts = sorted((both[k, i].ctypes.data - both.ctypes.data) % (1 << 20) for k in range(2) for i in range(9))
+        gaps = np.diff(starts + [starts[0] + (1 << 20)])
+        assert gaps.min() >= 32 * 1024
+        assert len({start % 4096 for start in starts}) == 18
+        assert 2048 * 2048 <= both.shape[2] < 2048 * 2048 * 9 / 8
+
+
 @pytest.mark.parametrize("forcing", ["none", "uniform", "field"])
 @pytest.mark.parametrize("dense", ["stream_collide", "stream_collide_serial"])
 def test_stream_collide_matches_numpy(forcing, dense):

@@ -2,9 +2,14 @@
 
 Storage. Each population array is a (9, P) C-contiguous buffer, P >= ny * nx: plane i holds f_i of cell
 (y, x) at flat index y * nx + x, and the rest of the plane is padding (:func:`allocate_populations`). The padding
-makes consecutive planes start :data:`PLANE_SPACING` bytes apart modulo 4 KiB: with planes a power-of-two size
-apart (a 1024^2 lattice) the 18 streams of one step (9 loads, 9 stores) all map to the same set of the L1 cache
-and to the same 4 KiB alias of the load/store unit, and the kernel ran 1.8 times slower.
+keeps the 18 streams of one step (9 loads, 9 stores) apart in the address bits the hardware hashes. With planes a
+power-of-two size apart (a 1024^2 or 2048^2 lattice) all 18 map to the same set of the L1 cache and the same
+4 KiB alias of the load/store unit: the kernel ran 1.8 times slower. Consecutive planes therefore start
+:data:`PLANE_SPACING` bytes apart modulo 4 KiB. Large planes (from :data:`LARGE_PLANE` bytes on) are also spaced
+:data:`LARGE_PLANE_SPACING` bytes apart modulo 1 MiB. Planes 192 B apart there left all 18 streams within 3.4 KiB
+of each other modulo 32 MiB, and 2048^2 float64 on 2 threads ran at 0.68 of the roofline instead of 0.75
+(most likely DRAM bank conflicts: streams that agree in the address bits above 4 KiB share a bank; measured
+2026-12-14, docs/performance/lbm_bgk.md).
 
 The arrays hold *post-collision* populations f*(t). One step reads f*(t) from ``src`` and writes f*(t+1) into
 ``dst``:
@@ -48,6 +53,11 @@ njit = numba.njit
 
 #: Bytes between the starts of consecutive planes, modulo 4096 (3 cache lines: 18 planes fit in 4 KiB).
 PLANE_SPACING = 192
+#: From this plane size on [bytes], planes are also spread modulo 1 MiB (the padding stays under 1/8 of a plane).
+LARGE_PLANE = 8 << 20
+#: Bytes between consecutive large planes, modulo 1 MiB: 9 pages plus PLANE_SPACING, so that the 18 planes stay
+#: PLANE_SPACING apart modulo 4 KiB and at least 36 KiB apart modulo 1 MiB (18 x 37056 B < 1 MiB).
+LARGE_PLANE_SPACING = 9 * 4096 + PLANE_SPACING
 
 # The lattice as tuples, for the kernels (same order as lattice.VELOCITIES).
 CX = (0, 1, 0, -1, 0, 1, -1, -1, 1)
@@ -57,14 +67,17 @@ W = (4.0 / 9.0, 1.0 / 9.0, 1.0 / 9.0, 1.0 / 9.0, 1.0 / 9.0, 1.0 / 36.0, 1.0 / 36
 
 
 def plane_size(ny: int, nx: int, itemsize: int) -> int:
-    """P: the smallest length >= ny * nx whose byte size is PLANE_SPACING modulo 4096."""
-    pad_bytes = (PLANE_SPACING - ny * nx * itemsize) % 4096
+    """P: the smallest length >= ny * nx whose byte size is PLANE_SPACING modulo 4 KiB, or, for planes of at least
+    LARGE_PLANE bytes, LARGE_PLANE_SPACING modulo 1 MiB."""
+    cells_bytes = ny * nx * itemsize
+    spacing, modulus = (LARGE_PLANE_SPACING, 1 << 20) if cells_bytes >= LARGE_PLANE else (PLANE_SPACING, 4096)
+    pad_bytes = (spacing - cells_bytes) % modulus
     return ny * nx + -(-pad_bytes // itemsize)
 
 
 def allocate_populations(ny: int, nx: int, dtype, copies: int = 2) -> np.ndarray:
     """``copies`` population buffers as one zeroed (copies, 9, P) allocation, so that every plane of every copy
-    starts at its own offset modulo 4 KiB. ``buffers[k]`` is a (9, P) C-contiguous buffer; ``cell_view`` gives
+    starts at its own offset modulo 4 KiB (and, for large planes, far from the others modulo 1 MiB). ``buffers[k]`` is a (9, P) C-contiguous buffer; ``cell_view`` gives
     its (9, ny, nx) view."""
     dtype = np.dtype(dtype)
     return np.zeros((copies, 9, plane_size(ny, nx, dtype.itemsize)), dtype=dtype)
@@ -230,44 +243,56 @@ def boundary_parts(count: int) -> int:
     return max(1, min(numba.get_num_threads(), count // BOUNDARY_CELLS_PER_THREAD))
 
 
-@njit(cache=True, error_model="numpy")
-def pull_links(src, cell, links, wall, f):
-    """Pull one boundary cell's populations into ``f`` from its link table row.
+@njit(cache=True, error_model="numpy", inline="always")
+def pull_links(src, cell, links, wall, k, f):
+    """Pull the populations of boundary cell ``cell``, row k of the link table, into ``f``.
 
-    ``links[i]`` >= 0: plain pull from that flat cell (periodic neighbour, or the zero-gradient outflow source);
-    -1: halfway bounce-back f_i = f*_opp(i)(x) + rho_x wall[i], with wall[i] = 6 w_i c_i.u_w for a wall moving
-    at u_w (Ladd 1994) and rho_x the cell's density at the previous step.
+    ``links[k, i]`` >= 0: plain pull from that flat cell (periodic neighbour, or the zero-gradient outflow source);
+    -1: halfway bounce-back f_i = f*_opp(i)(x) + rho_x wall[k, i], with wall[k, i] = 6 w_i c_i.u_w for a wall moving
+    at u_w (Ladd 1994) and rho_x the cell's density at the previous step. Rows are indexed, not sliced: a row view
+    per cell cost 30 ns in reference counting (a third of the cell's time).
     """
     rho_prev = -1.0  # computed on the first moving-wall link only
     for i in range(9):
-        s = links[i]
+        s = links[k, i]
         if s >= 0:
             f[i] = src[i, s]
         else:
             f[i] = src[OPP[i], cell]
-            if wall[i] != 0.0:
+            if wall[k, i] != 0.0:
                 if rho_prev < 0.0:
                     rho_prev = 0.0
                     for j in range(9):
                         rho_prev += src[j, cell]
-                f[i] += rho_prev * wall[i]
+                f[i] += rho_prev * wall[k, i]
 
 
 @njit(error_model="numpy", inline="always")
-def collide_store(f, dst, cell, y, x, rates, accel, field, slot, coupling):
+def collide_store(f, dst, cell, y, x, rates, accel, field):
     """Collide one cell's pre-collision populations ``f`` (length 9) and store f* in column ``cell`` of ``dst``;
-    for slot >= 0 the cell is coupled and gets the solid term of entry ``slot`` of ``coupling``
-    (:func:`store_partially_saturated`)."""
+    returns the collision's (g, rho, ux, uy)."""
     if accel is None:
-        g, rho, ux, uy = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates, None)
+        collided = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates, None)
     else:
-        g, rho, ux, uy = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates,
-                                 cell_forcing(accel, field, y, x))
-    if slot >= 0:
-        store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling)
-    else:
-        for i in range(9):
-            dst[i, cell] = g[i]
+        collided = collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], rates,
+                           cell_forcing(accel, field, y, x))
+    g = collided[0]
+    for i in range(9):
+        dst[i, cell] = g[i]
+    return collided
+
+
+@njit(error_model="numpy", inline="always")
+def _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f):
+    """Pull (into the scratch array ``f``), Zou-He and collide listed cell k of the sparse pass into ``dst``;
+    returns the collision's (g, rho, ux, uy)."""
+    cells, links, wall, zh_kind, zh_normal, zh_value = table
+    cell = cells[k]
+    pull_links(src, cell, links, wall, k, f)
+    if zh_kind[k] != 0:
+        zou_he(f, zh_value[k], zh_normal[k, 0], zh_normal[k, 1], zh_kind[k])
+    y = cell // nx
+    return collide_store(f, dst, cell, y, cell - y * nx, rates, accel, field)
 
 
 @njit(error_model="numpy")
@@ -277,17 +302,18 @@ def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, coupled
     ``table`` = (cells, links, wall, zh_kind, zh_normal, zh_value): per listed cell k its flat index, link table
     ``links[k]``/``wall[k]`` (see :func:`pull_links`), ``zh_kind[k]`` (0 none, 1 velocity, 2 pressure) with inward
     normal ``zh_normal[k]`` and ``zh_value[k]``. Cells with ``coupled_slot[k]`` >= 0 are coupled: they get the
-    solid term of that entry of ``coupling`` (:func:`store_partially_saturated`). ``field`` is None or (2, ny, nx).
+    solid term of that entry of ``coupling`` (:func:`store_partially_saturated`), in a second loop: with the
+    coupled store in the first one, every cell paid 75 ns (the reference counts of the arrays of ``coupling``)
+    against 30 ns without it. ``field`` is None or (2, ny, nx).
     """
-    cells, links, wall, zh_kind, zh_normal, zh_value = table
     f = np.empty(9, dtype=src.dtype)
     for k in range(start, stop):
-        cell = cells[k]
-        pull_links(src, cell, links[k], wall[k], f)
-        if zh_kind[k] != 0:
-            zou_he(f, zh_value[k], zh_normal[k, 0], zh_normal[k, 1], zh_kind[k])
-        y = cell // nx
-        collide_store(f, dst, cell, y, cell - y * nx, rates, accel, field, coupled_slot[k], coupling)
+        if coupled_slot[k] < 0:
+            _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f)
+    for k in range(start, stop):
+        if coupled_slot[k] >= 0:
+            g, rho, ux, uy = _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f)
+            store_partially_saturated(f, g, rho, ux, uy, dst, table[0][k], coupled_slot[k], coupling)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
