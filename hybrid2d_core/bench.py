@@ -78,15 +78,26 @@ def only(available: dict, names) -> dict:
     return {name: value for name, value in available.items() if name in names}
 
 
-def run_to_steady(sim, chunk: int, tol: float, limit: int) -> None:
-    """Advance in chunks until max |u - u_previous| < tol max |u| (x velocity), or ``limit`` steps."""
+class NotSteady(Exception):
+    """A drive reached its step limit before its steady criterion held; ``error`` is the error measured there."""
+
+    def __init__(self, error: float, criterion: str):
+        super().__init__(criterion)
+        self.error = error
+        self.criterion = criterion
+
+
+def run_to_steady(sim, chunk: int, tol: float, limit: int) -> bool:
+    """Advance in chunks until max |u - u_previous| < tol max |u| (x velocity), or ``limit`` steps; whether the
+    criterion held."""
     previous = sim.fluid.fields()["velocity_x"]
     while sim.step_count < limit:
         sim.advance(chunk)
         current = sim.fluid.fields()["velocity_x"]
         if np.abs(current - previous).max() < tol * np.abs(current).max():
-            return
+            return True
         previous = current
+    return False
 
 
 # --------------------------------------------------------------------------------------------- Poiseuille
@@ -243,11 +254,13 @@ def strouhal_drive(sim) -> float:
 
 
 def drag_bounce_back_scene(cells: int) -> Scene:
-    """Schafer et al. (1996) 2D-1 (Re = 20) with the lbm_bgk bounce-back obstacle."""
+    """Schafer et al. (1996) 2D-1 (Re = 20) with the lbm_bgk bounce-back obstacle, at most 10,000 steps per cell
+    of the diameter (float64 is steady after about 4,500: the viscous time grows like the resolution at a fixed
+    lattice velocity)."""
     from hybrid2d_lbm_bgk.cases import schafer_turek
 
     scene = schafer_turek(20, cells)
-    return scene.evolve(run=Run(steps=400_000, check_every=1000))
+    return scene.evolve(run=Run(steps=10_000 * cells, check_every=1000))
 
 
 def drag_bounce_back_prepare(sim) -> None:
@@ -257,10 +270,14 @@ def drag_bounce_back_prepare(sim) -> None:
 
 
 def drag_bounce_back_drive(sim) -> float:
-    """|Cd - 5.58| / 5.58 at steady state (max change < 1e-5 of max |u| over 1000 steps)."""
-    run_to_steady(sim, 1000, 1e-5, sim.total_steps)
+    """|Cd - 5.58| / 5.58 at steady state (max change < 1e-5 of max |u| over 1000 steps). float32 may not get
+    there: its rounding keeps the slowest modes stirred at about that level."""
+    steady = run_to_steady(sim, 1000, 1e-5, sim.total_steps)
     drag = sim.fluid.obstacle_forces()["cylinder"][0]
-    return abs(drag / (0.5 * 0.2**2 * 0.1) / ST_MIDDLE["drag"] - 1)
+    error = abs(drag / (0.5 * 0.2**2 * 0.1) / ST_MIDDLE["drag"] - 1)
+    if not steady:
+        raise NotSteady(error, "max change of u over 1000 steps still above 1e-5 of max |u|")
+    return error
 
 
 def drag_imb_scene(cells: int) -> Scene:
@@ -363,11 +380,11 @@ CASES = {
                      "cells per diameter", (), (10, 20), strouhal_scene, strouhal_drive, strouhal_prepare),
     "drag_bounce_back": Case("drag_bounce_back", "Fixed-disc drag, Re = 20 (bounce-back obstacle)",
                              "Schafer et al. (1996), Table 4: Cd in [5.57, 5.59]", "|Cd - 5.58| / 5.58",
-                             "cells per diameter", (10,), (10,), drag_bounce_back_scene, drag_bounce_back_drive,
+                             "cells per diameter", (10,), (10, 20), drag_bounce_back_scene, drag_bounce_back_drive,
                              drag_bounce_back_prepare),
     "drag_imb": Case("drag_imb", "Fixed-disc drag, Re = 20 (imb_noble fixed disc)",
                      "Schafer et al. (1996), Table 4: Cd in [5.57, 5.59]", "|Cd - 5.58| / 5.58",
-                     "cells per diameter", (10,), (10,), drag_imb_scene, drag_imb_drive),
+                     "cells per diameter", (10,), (10, 20), drag_imb_scene, drag_imb_drive),
     "settling": Case("settling", "Settling disc between walls (terminal Re = 1)",
                      "Faxen (1946) via Happel & Brenner (1965), sec. 7-4", "|v / v_Faxen - 1|",
                      "cells per diameter", (10,), (10, 20), settling_scene, settling_drive),
@@ -383,9 +400,14 @@ CASES = {
 
 
 # ------------------------------------------------------------------------------------------------- driver
+#: The status of a run that completed but stopped at its step limit before its steady criterion held: its error is
+#: the one at the limit, and the plots mark it apart.
+OK_NOT_STEADY = "completed, not steady at the step limit"
+
+
 @attrs.frozen
 class Measurement:
-    status: str  # "ok", "diverged at step N: ...", "refused: ..."
+    status: str  # "ok", OK_NOT_STEADY + ": criterion", "diverged at step N: ...", "refused: ..."
     error: float = math.nan
     wall_time: float = math.nan
     cpu_time: float = math.nan  # CPU seconds of the process over the time loop (all its threads)
@@ -432,7 +454,11 @@ def measure(case: Case, resolution, operator: str | None, precision: str | None,
             try:
                 sim.advance(1)
                 start, started, cpu_started = sim.step_count, time.perf_counter(), time.process_time()
-                error = case.drive(sim)
+                status = "ok"
+                try:
+                    error = case.drive(sim)
+                except NotSteady as exc:
+                    error, status = exc.error, f"{OK_NOT_STEADY}: {exc.criterion}"
                 wall = time.perf_counter() - started
                 cpu = time.process_time() - cpu_started
             except DivergenceError as exc:
@@ -442,7 +468,7 @@ def measure(case: Case, resolution, operator: str | None, precision: str | None,
             throughput = sim.fluid.shape[0] * sim.fluid.shape[1] * steps / cpu / 1e6
         else:
             throughput = sim.particles.count * steps / cpu
-        return Measurement("ok", float(error), wall, cpu, steps, throughput,
+        return Measurement(status, float(error), wall, cpu, steps, throughput,
                            float(tracemalloc.get_traced_memory()[1]))
     finally:
         tracemalloc.stop()
@@ -553,7 +579,8 @@ def markdown(ds, figures: str = "figures") -> str:
 def plot(ds, directory: Path) -> list[Path]:
     """One log-log PNG per case: error against the CPU time of the time loop (on one thread: the wall time on an
     idle core, and unlike the wall time not inflated when other processes share the cores), one line per operator
-    and precision, each point labelled with its resolution."""
+    and precision, each point labelled with its resolution; a cross marks a run that stopped at its step limit
+    before it was steady."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -564,14 +591,21 @@ def plot(ds, directory: Path) -> list[Path]:
     for case in ds.case.values:
         c = ds.sel(case=case)
         fig, ax = plt.subplots(figsize=(4.8, 3.4))
+        marked = False
         for operator, precision, line in _members(ds, case):
-            ok = (line.status.values == "ok") & (line.error.values > 0)
+            status = line.status.values.astype(str)
+            at_limit = np.char.startswith(status, OK_NOT_STEADY)
+            ok = ((status == "ok") | at_limit) & (line.error.values > 0)
             if not ok.any():
                 continue
             cpu, error = line.cpu_time.values[ok], line.error.values[ok]
             ax.loglog(cpu, error, "o-", label=f"{operator} {precision}")
             for t, e, r in zip(cpu, error, c.resolution_value.values[ok]):
                 ax.annotate(f"{r:g}", (t, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
+            if (ok & at_limit).any():
+                ax.loglog(line.cpu_time.values[ok & at_limit], line.error.values[ok & at_limit], "kx",
+                          label=None if marked else "not steady at the step limit")
+                marked = True
         ax.set_xlabel(f"CPU time [s], {ds.attrs.get('threads', '?')} thread(s)")
         ax.set_ylabel("error")
         ax.set_title(str(c.title.values), fontsize=9)

@@ -107,3 +107,18 @@ def test_an_unknown_operator_is_refused_naming_the_installed_ones(command, capsy
     assert main([command, "--quick", "--operators", "lbm_nonesuch", "-o", "unused.nc"]) == 2
     message = capsys.readouterr().err
     assert "--operators" in message and "lbm_nonesuch" in message and "lbm_bgk" in message
+
+
+def _stops_before_steady(sim) -> float:
+    """One chunk of a Poiseuille start-up: far from steady; the error there is the L2 error of the drive."""
+    assert not bench.run_to_steady(sim, 10, 1e-9, sim.step_count + 10)
+    raise bench.NotSteady(0.5, "still starting")
+
+
+def test_a_run_stopped_before_steady_keeps_its_error_and_says_so():
+    """A drive that hits its step limit before its steady criterion is reported as completed, with the error
+    measured at the limit and the criterion named, not as a plain "ok"."""
+    case = attrs.evolve(bench.CASES["poiseuille"], drive=_stops_before_steady)
+    measured = bench.measure(case, 8, "lbm_bgk", "float64", Registry(entry_points=True))
+    assert measured.status == f"{bench.OK_NOT_STEADY}: still starting"
+    assert measured.error == 0.5 and measured.steps == 10 and measured.cpu_time > 0
