@@ -61,12 +61,13 @@ def oracle_solid_term(f, g, weight, solid_velocity, operator, tau, force=None):
 
 
 def coupled_rows(cells, ny, nx):
-    """The (row_start, row_cells, row_slots) of coupled interior ``cells`` (no boundary cells), by the kernel
-    streaming.index_coupled_cells that the solver uses (tested on its own in test_kernels)."""
+    """The (row_start, run_x, run_length, run_slot) of coupled interior ``cells`` (no boundary cells), by the
+    kernel streaming.index_coupled_cells that the solver uses (tested on its own in test_kernels)."""
     from hybrid2d_lbm_bgk import streaming
 
     m = cells.size
-    row_start, row_cells, row_slots = np.empty(ny + 1, np.int64), np.empty(m, np.int64), np.empty(m, np.int64)
-    streaming.index_coupled_cells(cells, np.full(ny * nx, -1, np.int32), nx, ny, np.empty(0, np.int64), row_start,
-                                  row_cells, row_slots, np.empty(m, np.int64))
-    return row_start, row_cells, row_slots
+    row_start = np.empty(ny + 1, np.int64)
+    run_x, run_length, run_slot = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64)
+    runs = streaming.index_coupled_cells(cells, np.full(ny * nx, -1, np.int32), nx, ny, np.empty(0, np.int64),
+                                         row_start, run_x, run_length, run_slot, np.empty(m, np.int64))
+    return row_start, run_x[:runs], run_length[:runs], run_slot[:runs]

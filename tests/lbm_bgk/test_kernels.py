@@ -166,9 +166,11 @@ def test_coupled_dense_pass_is_pull_collision_and_solid_term(operator, forcing, 
     kernels.stream_collide(src, dst, ny, nx, rates, accel, field)
     dense = out.copy()
     out[...] = np.nan
-    cells = np.array([7, 0, 23, 11, 6])  # corner cells wrap on both axes; two cells in row 1, not in order
-    slots = np.arange(5)
-    coupling = coupling_of(rng, 5, operator, tau)
+    # runs (index_coupled_cells): row 1 from x = 1 to 4 (the vector loop), the corner cells (wrap on both axes),
+    # row 1's ends after its middle (not in order), and all of row 2 (both wrapping ends and the middle)
+    cells = np.array([7, 8, 9, 10, 0, 23, 11, 6, 12, 13, 14, 15, 16, 17])
+    slots = np.arange(cells.size)
+    coupling = coupling_of(rng, cells.size, operator, tau)
     getattr(kernels, variant)(src, dst, ny, nx, rates, accel, field, coupled_rows(cells, ny, nx), coupling)
     pre = oracle_stream(f).reshape(9, -1)[:, cells]
     rho = pre.sum(axis=0)
@@ -187,25 +189,45 @@ def test_coupled_dense_pass_is_pull_collision_and_solid_term(operator, forcing, 
     np.testing.assert_allclose(VELOCITIES.T @ solid_term, -coupling[2][:, slots], atol=1e-16)
 
 
-def test_index_coupled_cells_splits_boundary_and_interior_and_sorts_by_row():
+@pytest.mark.parametrize("order", ["disc by disc", "shuffled"])
+def test_index_coupled_cells_splits_boundary_and_interior_into_runs_by_row(order):
+    """Boundary cells get their slot; the interior ones come back as runs of consecutive cells and slots, by row,
+    each row's runs in the order of the cells (oracle: the runs found cell by cell in plain Python). "disc by
+    disc" lists the cells as the coupler does, a disc's box row by row; "shuffled" has (almost) no runs."""
     rng = np.random.default_rng(13)
-    ny, nx = 7, 5
-    cells = rng.permutation(ny * nx)[:20]
-    boundary = np.array([3, 30, 12, 8])  # the sparse pass's cells (12 and 8 are not coupled below, if absent)
+    ny, nx = 7, 6
+    if order == "disc by disc":
+        # rows 1, 2, 0 (wrapping across x = nx - 1), 6, 4, then 3 into 4 (consecutive flat cells across a row end)
+        cells = np.array([8, 9, 10, 14, 15, 16, 17, 3, 4, 5, 0, 1, 40, 41, 29, 22, 23, 24, 25])
+    else:
+        cells = rng.permutation(ny * nx)[:25]
+    boundary = np.array([3, 30, 16, 12])  # the sparse pass's cells (those not in ``cells`` are not coupled)
     boundary_index = np.full(ny * nx, -1, np.int32)
     boundary_index[boundary] = np.arange(4)
+    m = cells.size
     boundary_slot, row_start = np.full(4, 7), np.full(ny + 1, 7)  # garbage in the kept arrays
-    row_cells, row_slots, scratch = np.full(20, 7), np.full(20, 7), np.full(20, 7)
-    interior = streaming.index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, row_cells,
-                                             row_slots, scratch)
-    row_cells, row_slots = row_cells[:interior], row_slots[:interior]
+    run_x, run_length, run_slot, scratch = (np.full(m, 7) for _ in range(4))
+    runs = streaming.index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, run_x,
+                                         run_length, run_slot, scratch)
     slot_of = {cell: k for k, cell in enumerate(cells)}
     np.testing.assert_array_equal(boundary_slot, [slot_of.get(cell, -1) for cell in boundary])
-    interior = np.flatnonzero(~np.isin(cells, boundary))
-    order = interior[np.argsort(cells[interior] // nx, kind="stable")]
-    np.testing.assert_array_equal(row_cells, cells[order])
-    np.testing.assert_array_equal(row_slots, order)
-    np.testing.assert_array_equal(row_start, np.searchsorted(cells[order] // nx, np.arange(ny + 1)))
+    expected = []  # (row, x, length, slot) cell by cell
+    for k, cell in enumerate(cells):
+        if cell in boundary:
+            continue
+        y, x = divmod(int(cell), nx)
+        last = expected[-1] if expected else None
+        if last and last[3] + last[2] == k and last[0] == y and last[1] + last[2] == x:
+            expected[-1] = (y, last[1], last[2] + 1, last[3])
+        else:
+            expected.append((y, x, 1, k))
+    expected.sort(key=lambda run: run[0])  # stable: each row's runs in the order of the cells
+    got = list(zip(np.repeat(np.arange(ny), np.diff(row_start)), run_x[:runs], run_length[:runs], run_slot[:runs]))
+    assert [tuple(map(int, run)) for run in got] == expected
+    assert row_start[0] == 0 and row_start[-1] == runs
+    if order == "disc by disc":
+        # 8-10 | 14,15 (16 is a boundary cell) | 17 | 4,5 (3 boundary) | 0,1 | 40,41 | 29 | 22,23 | 24,25
+        assert runs == 9
 
 
 @pytest.mark.parametrize("operator", ["noble", "superposition"])

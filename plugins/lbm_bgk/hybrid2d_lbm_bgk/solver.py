@@ -385,12 +385,12 @@ class LatticeFluid:
             raise ValueError("coupled cells must not be inside a fixed obstacle")
         ny, nx = self.shape
         m = cells.size
-        store = self._kept("_coupled_index_store", 4 * m + ny + 1 + len(self._cells), np.int64)
-        coupled, row_cells, row_slots, row, boundary_slot = (store[:m], store[m:2 * m], store[2 * m:3 * m],
-                                                             store[3 * m:4 * m], store[4 * m:4 * m + len(self._cells)])
-        row_start = store[4 * m + len(self._cells):]
-        interior = streaming.index_coupled_cells(cells, self._static_index, nx, ny, boundary_slot, row_start,
-                                                 row_cells, row_slots, row)
+        store = self._kept("_coupled_index_store", 5 * m + ny + 1 + len(self._cells), np.int64)
+        coupled, run_x, run_length, run_slot, run_row = (store[k * m:(k + 1) * m] for k in range(5))
+        boundary_slot = store[5 * m:5 * m + len(self._cells)]
+        row_start = store[5 * m + len(self._cells):]
+        runs = streaming.index_coupled_cells(cells, self._static_index, nx, ny, boundary_slot, row_start, run_x,
+                                             run_length, run_slot, run_row)
         on_zou_he = np.flatnonzero((boundary_slot >= 0) & (self._table[3] != 0))
         if on_zou_he.size:
             y, x = divmod(int(self._cells[on_zou_he[0]]), nx)
@@ -401,7 +401,7 @@ class LatticeFluid:
         self._coupled_static_slot = boundary_slot
         coupled[:] = cells  # the caller may reuse its array for the next step's cells
         self._coupled_cells = coupled
-        self._coupled_interior_rows = (row_start, row_cells[:interior], row_slots[:interior])
+        self._coupled_interior_rows = (row_start, run_x[:runs], run_length[:runs], run_slot[:runs])
 
     def _kept(self, name: str, size: int, dtype) -> np.ndarray:
         """The first ``size`` elements of storage ``name`` kept between steps, grown by half when too small (the

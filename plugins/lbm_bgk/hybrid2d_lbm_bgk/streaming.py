@@ -171,13 +171,13 @@ def _pull_collide(s, d, x, w, e, rates, accel, field, y):
         d[i][x] = g[i]
 
 
-@njit(error_model="numpy")
-def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
-    """Pull-stream and collide row y of (9, P) buffers, periodic on both axes (boundary cells are redone by
-    :func:`boundary_pass`). Each population is read through a view of the row it comes from, so that in the
-    interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x."""
+@njit(error_model="numpy", inline="always")
+def row_views(src, dst, y, ny, nx):
+    """The row views of a pull into row y of (9, P) buffers: per population i, ``s[i]`` the row of ``src`` that
+    f_i comes from (the same row for c_y = 0, the southern one, wrapped, for c_y = +1, the northern one for
+    c_y = -1), and ``d[i]`` row y of ``dst``."""
     row = y * nx
-    south = (y - 1 if y > 0 else ny - 1) * nx  # the row the populations with c_y = +1 come from
+    south = (y - 1 if y > 0 else ny - 1) * nx
     north = (y + 1 if y < ny - 1 else 0) * nx
     s = (src[0, row:row + nx], src[1, row:row + nx], src[2, south:south + nx], src[3, row:row + nx],
          src[4, north:north + nx], src[5, south:south + nx], src[6, south:south + nx], src[7, north:north + nx],
@@ -185,6 +185,15 @@ def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
     d = (dst[0, row:row + nx], dst[1, row:row + nx], dst[2, row:row + nx], dst[3, row:row + nx],
          dst[4, row:row + nx], dst[5, row:row + nx], dst[6, row:row + nx], dst[7, row:row + nx],
          dst[8, row:row + nx])
+    return s, d
+
+
+@njit(error_model="numpy")
+def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
+    """Pull-stream and collide row y of (9, P) buffers, periodic on both axes (boundary cells are redone by
+    :func:`boundary_pass`). Each population is read through a view of the row it comes from, so that in the
+    interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x."""
+    s, d = row_views(src, dst, y, ny, nx)
     for x in range(1, nx - 1):
         _pull_collide(s, d, x, x - 1, x + 1, rates, accel, field, y)
     _pull_collide(s, d, 0, nx - 1, 1 % nx, rates, accel, field, y)
@@ -399,19 +408,20 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, noble, keep):
 
 
 @njit(error_model="numpy", inline="always")
-def _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, noble, keep):
-    """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked."""
+def _store_solid(f, g, rho, ux, uy, d, x, slot, weight, velocity, exchange, moments, noble, keep):
+    """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked, f* stored at index x of the
+    nine 1-D arrays ``d`` (the planes of a buffer, or the row views of the dense pass)."""
     out, mx, my = solid_collision((f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]), g, rho, ux, uy,
                                   weight[slot], velocity[0, slot], velocity[1, slot], noble, keep)
-    dst[0, cell] = out[0]  # literal indices: a loop index into a tuple costs a copy of it per access
-    dst[1, cell] = out[1]
-    dst[2, cell] = out[2]
-    dst[3, cell] = out[3]
-    dst[4, cell] = out[4]
-    dst[5, cell] = out[5]
-    dst[6, cell] = out[6]
-    dst[7, cell] = out[7]
-    dst[8, cell] = out[8]
+    d[0][x] = out[0]  # literal indices: a loop index into a tuple costs a copy of it per access
+    d[1][x] = out[1]
+    d[2][x] = out[2]
+    d[3][x] = out[3]
+    d[4][x] = out[4]
+    d[5][x] = out[5]
+    d[6][x] = out[6]
+    d[7][x] = out[7]
+    d[8][x] = out[8]
     exchange[0, slot] = mx
     exchange[1, slot] = my
     moments[0, slot] = rho
@@ -426,29 +436,21 @@ def store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling):
     receives and rho, ux, uy. A call per cell (the sparse pass): numba 0.68 lost the stores into the arrays of
     ``coupling`` when the tuple was unpacked in a function inlined at the IR level."""
     weight, velocity, exchange, moments, operator, keep = coupling
-    _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, operator == OPERATOR_NOBLE,
-                 keep)
+    planes = (dst[0], dst[1], dst[2], dst[3], dst[4], dst[5], dst[6], dst[7], dst[8])
+    _store_solid(f, g, rho, ux, uy, planes, cell, slot, weight, velocity, exchange, moments,
+                 operator == OPERATOR_NOBLE, keep)
 
 
 @njit(error_model="numpy", inline="always")
-def _saturate_coupled_cell(src, dst, ny, nx, y, cell, slot, accel, field, weight, velocity, exchange, moments,
-                           noble, keep):
-    """One coupled cell away from any boundary, just after the dense pass over its row: f pulled again (periodic)
-    from ``src``, the fluid's collision g read back from ``dst`` (both still in the cache), rho and the
-    half-force-corrected u = (sum_i f_i c_i + F/2) / rho of that collision recomputed (the contract of every
-    operator's collision), and the solid term of entry ``slot`` stored over g (:func:`_store_solid`). Not
-    redoing the collision keeps this independent of the operator. The neighbours wrap by comparison, not by
-    modulo (integer divisions cost more than the rest); the caller knows the row y of the cell."""
-    row = y * nx
-    x = cell - row
-    south = (y - 1 if y > 0 else ny - 1) * nx  # the row the populations with c_y = +1 come from
-    north = (y + 1 if y < ny - 1 else 0) * nx
-    west = x - 1 if x > 0 else nx - 1
-    east = x + 1 if x < nx - 1 else 0
-    f = (src[0, row + x], src[1, row + west], src[2, south + x], src[3, row + east], src[4, north + x],
-         src[5, south + west], src[6, south + east], src[7, north + east], src[8, north + west])
-    g = (dst[0, cell], dst[1, cell], dst[2, cell], dst[3, cell], dst[4, cell], dst[5, cell], dst[6, cell],
-         dst[7, cell], dst[8, cell])
+def _saturate_coupled_cell(s, d, x, w, e, y, slot, accel, field, weight, velocity, exchange, moments, noble, keep):
+    """Coupled cell x of row y, away from any boundary, just after the dense pass over its row (row views ``s``
+    of ``src`` and ``d`` of ``dst``, and the wrapped neighbours w, e of
+    :func:`_pull_collide`): f pulled again, the fluid's collision g read back (both still in the cache), rho and
+    the half-force-corrected u = (sum_i f_i c_i + F/2) / rho of that collision recomputed (the contract of every
+    operator's collision), and the solid term of entry ``slot`` stored over g (:func:`_store_solid`). Not redoing
+    the collision keeps this independent of the operator."""
+    f = (s[0][x], s[1][w], s[2][x], s[3][e], s[4][x], s[5][w], s[6][e], s[7][e], s[8][w])
+    g = (d[0][x], d[1][x], d[2][x], d[3][x], d[4][x], d[5][x], d[6][x], d[7][x], d[8][x])
     rho = 0.0 + f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8]
     jx = 0.0 + f[1] - f[3] + f[5] - f[6] - f[7] + f[8]
     jy = 0.0 + f[2] - f[4] + f[5] + f[6] - f[7] - f[8]
@@ -456,22 +458,42 @@ def _saturate_coupled_cell(src, dst, ny, nx, y, cell, slot, accel, field, weight
         forcing = cell_forcing(accel, field, y, x)
         jx += 0.5 * (rho * forcing[0] + forcing[2])
         jy += 0.5 * (rho * forcing[1] + forcing[3])
-    _store_solid(f, g, rho, jx / rho, jy / rho, dst, cell, slot, weight, velocity, exchange, moments, noble, keep)
+    _store_solid(f, g, rho, jx / rho, jy / rho, d, x, slot, weight, velocity, exchange, moments, noble, keep)
 
 
 @njit(error_model="numpy")
 def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled_rows, coupling):
     """:func:`stream_collide_row` of row y, then :func:`_saturate_coupled_cell` for the coupled interior cells of
-    that row: ``coupled_rows`` = (row_start (ny + 1,), cells, slots) from :func:`index_coupled_cells`. The cells are
-    inlined, with the arrays passed one by one: a function call per cell with the arrays as arguments cost
-    ~150 ns (reference counts of each array)."""
+    that row, run by run: ``coupled_rows`` = (row_start (ny + 1,), run_x, run_length, run_slot) from
+    :func:`index_coupled_cells`. Within a run the cells and their slots are consecutive, so the loop over it reads
+    and writes every array with unit stride; only a run's cells at x = 0 and x = nx - 1 wrap. (The loop stays
+    scalar: LLVM vectorises it only with unsigned indices and some 400 runtime alias checks, and for runs of a
+    disc's width, ~10 cells, the checks cost what the vectors saved: 20.9 ms per step either way, 1,000 discs on
+    1024^2, one thread.) The cells are inlined, with the arrays passed one by one: a function call per cell with the
+    arrays as arguments cost ~150 ns (reference counts of each array)."""
     stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
-    row_start, cells, slots = coupled_rows
+    row_start, run_x, run_length, run_slot = coupled_rows
+    if row_start[y] == row_start[y + 1]:
+        return
     weight, velocity, exchange, moments, operator, keep = coupling
     noble = operator == OPERATOR_NOBLE
-    for k in range(row_start[y], row_start[y + 1]):
-        _saturate_coupled_cell(src, dst, ny, nx, y, cells[k], slots[k], accel, field, weight, velocity,
-                               exchange, moments, noble, keep)
+    s, d = row_views(src, dst, y, ny, nx)
+    for r in range(row_start[y], row_start[y + 1]):
+        first = run_x[r]
+        stop = first + run_length[r]
+        shift = run_slot[r] - first  # slot of cell x: x + shift
+        lo = first
+        hi = stop if stop < nx else nx - 1
+        if lo == 0:
+            _saturate_coupled_cell(s, d, 0, nx - 1, 1 % nx, y, shift, accel, field, weight, velocity,
+                                   exchange, moments, noble, keep)
+            lo = 1
+        for x in range(lo, hi):
+            _saturate_coupled_cell(s, d, x, x - 1, x + 1, y, x + shift, accel, field, weight, velocity,
+                                   exchange, moments, noble, keep)
+        if stop == nx and nx > 1:
+            _saturate_coupled_cell(s, d, nx - 1, nx - 2, 0, y, nx - 1 + shift, accel, field, weight,
+                                   velocity, exchange, moments, noble, keep)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -487,42 +509,66 @@ def row_of(cell, nx, inverse_nx):
 
 
 @njit(cache=True, error_model="numpy")
-def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, row_cells, row_slots, row):
+def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start, run_x, run_length, run_slot,
+                        run_row):
     """Split the coupled ``cells`` (flat, unique; entry k is slot k) between the sparse pass and the dense one,
     in one pass over them, into arrays the caller keeps between steps: ``boundary_slot`` the slot of each listed
     boundary cell (-1: not coupled), from ``boundary_index`` (lattice-sized: a cell's place in the boundary list,
-    or -1); and the interior ones sorted by row, stably (a counting sort): the cells of row y and their slots are
-    ``row_cells``/``row_slots[row_start[y]:row_start[y + 1]]`` (``row_start`` (ny + 1,)). ``row`` is scratch
-    (room for every cell). Returns the number of interior cells."""
+    or -1); and the interior ones as runs, sorted by row, stably (a counting sort). A run is a stretch of entries
+    k, k + 1, ... whose cells are consecutive in one row (a disc's cells in one row of its box, as the coupler
+    lists them): run r starts at column ``run_x[r]`` with slot ``run_slot[r]`` and holds ``run_length[r]`` cells;
+    the runs of row y are ``row_start[y]:row_start[y + 1]`` (``row_start`` (ny + 1,)). ``run_row`` is scratch.
+    Every run array needs room for one run per cell. Returns the number of runs."""
     boundary_slot[:] = -1
     row_start[:] = 0
     inverse_nx = 1.0 / nx
-    interior = 0
+    runs = 0
+    previous = -2  # the cell of entry k - 1 when it extends a run, else -2
     for k in range(cells.shape[0]):
-        listed = boundary_index[cells[k]] if boundary_slot.shape[0] else -1  # the lattice-sized lookup if needed
+        cell = cells[k]
+        listed = boundary_index[cell] if boundary_slot.shape[0] else -1  # the lattice-sized lookup if needed
         if listed >= 0:
             boundary_slot[listed] = k
-            row[k] = -1
+            previous = -2
+            continue
+        if cell == previous + 1 and cell - run_row[runs - 1] * nx < nx:
+            run_length[runs - 1] += 1
         else:
-            y = row_of(cells[k], nx, inverse_nx)
-            row[k] = y
+            y = row_of(cell, nx, inverse_nx)
+            run_row[runs] = y
+            run_x[runs] = cell - y * nx
+            run_slot[runs] = k
+            run_length[runs] = 1
             row_start[y + 1] += 1
-            interior += 1
+            runs += 1
+        previous = cell
     for y in range(ny):
         row_start[y + 1] += row_start[y]
-    for k in range(cells.shape[0]):  # row_start[y] is the next free place of row y meanwhile
-        y = row[k]
-        if y >= 0:
-            row_cells[row_start[y]] = cells[k]
-            row_slots[row_start[y]] = k
-            row_start[y] += 1
+    # place the runs by row: row_start[y] is the next free place of row y meanwhile; run_row becomes the order
+    for r in range(runs):
+        y = run_row[r]
+        run_row[r] = row_start[y]
+        row_start[y] += 1
     for y in range(ny, 0, -1):
         row_start[y] = row_start[y - 1]
     row_start[0] = 0
-    return interior
+    _permute_runs(run_row, runs, run_x, run_length, run_slot)
+    return runs
 
 
-# ------------------------------------------------------------------------------- operator-free kernels
+@njit(cache=True, error_model="numpy")
+def _permute_runs(place, runs, run_x, run_length, run_slot):
+    """Move run r to ``place[r]`` in the three run arrays, in place, cycle by cycle (``place`` is a permutation of
+    0..runs-1 and is left as the identity)."""
+    for start in range(runs):
+        while place[start] != start:
+            target = place[start]
+            run_x[start], run_x[target] = run_x[target], run_x[start]
+            run_length[start], run_length[target] = run_length[target], run_length[start]
+            run_slot[start], run_slot[target] = run_slot[target], run_slot[start]
+            place[start], place[target] = place[target], place[start]
+
+
 @njit(cache=True, error_model="numpy")
 def set_rest(buffer, cells, rho):
     """Equilibrium at rest, density ``rho``, on the listed (solid) cells of a (9, P) buffer."""
