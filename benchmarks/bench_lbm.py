@@ -13,11 +13,14 @@ Prints, for the same thread counts:
     interleaved rounds (BGK, TRT, MRT, ... then again), each keeping its best round, so that a burst of load on a
     shared machine hits one round of every operator rather than all rounds of one. Targets (issue 8): TRT >= 90 %
     and MRT >= 75 % of BGK in float64;
-  * the compile time of a first run (empty numba cache) and of a cached run, in fresh processes.
+  * the compile time of a first run (empty numba cache) and of a cached run, in fresh processes;
+  * with --padding instead: the periodic 2048^2 float64 lattice with its population planes spaced in the ways
+    of :data:`PADDINGS` (docs/performance/lbm_bgk.md#plane-padding).
 
     python benchmarks/bench_lbm.py                    # full (a few minutes)
     python benchmarks/bench_lbm.py --quick            # small sizes, for a smoke test
     python benchmarks/bench_lbm.py --operators-only   # only the operators side by side
+    python benchmarks/bench_lbm.py --padding          # only the population plane spacings compared
 """
 
 from __future__ import annotations
@@ -176,6 +179,42 @@ def compare_operators(n: int, threads: int, rounds: int, seconds: float) -> dict
     return out
 
 
+#: Plane spacings compared by --padding: label -> (bytes between consecutive planes, modulo which).
+PADDINGS = {
+    "none": (0, 4096),
+    "1024 B mod 4 KiB": (1024, 4096),
+    "192 B mod 4 KiB": (192, 4096),
+    "4096 + 192 B mod 64 KiB": (4096 + 192, 1 << 16),
+    "65536 + 192 B mod 1 MiB": (65536 + 192, 1 << 20),
+    "65536 + 4096 B mod 1 MiB": (65536 + 4096, 1 << 20),
+    "37056 B mod 1 MiB (the rule)": (37056, 1 << 20),
+}
+
+
+def compare_padding(n: int, threads: list[int], seconds: float, triad: dict) -> dict:
+    """Fraction of the roofline of the periodic n^2 float64 lattice with the population planes spaced as in
+    :data:`PADDINGS` (``streaming.plane_size`` swapped for the build of each lattice)."""
+    from hybrid2d_lbm_bgk import streaming
+
+    rule = streaming.plane_size
+    out = {}
+    print(f"\nplane spacing, periodic {n}^2 float64 (fraction of the roofline per thread count)")
+    try:
+        for label, (spacing, modulus) in PADDINGS.items():
+            def plane_size(ny, nx, itemsize, spacing=spacing, modulus=modulus):
+                return ny * nx + -(-((spacing - ny * nx * itemsize) % modulus) // itemsize)
+
+            streaming.plane_size = plane_size
+            fluid = periodic_fluid(n, "float64")
+            out[label] = {t: mlups(fluid, t, seconds) / (triad[t] * 1e3 / BYTES_PER_CELL["float64"])
+                          for t in threads}
+            del fluid
+            print(f"{label:>30}  " + "  ".join(f"{t} thread(s) {out[label][t]:.2f}" for t in threads))
+    finally:
+        streaming.plane_size = rule
+    return out
+
+
 def compile_times() -> tuple[float, float]:
     """Seconds from import to the first channel step with an empty numba cache, then with that cache."""
     with tempfile.TemporaryDirectory() as cache:
@@ -189,6 +228,8 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="small sizes only (smoke test)")
     parser.add_argument("--operators-only", action="store_true", help="only the operators side by side")
+    parser.add_argument("--padding", action="store_true",
+                        help="only the plane spacings compared (periodic 2048^2 float64)")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the operator comparison")
     parser.add_argument("--json", help="also write the results to this JSON file")
     args = parser.parse_args(argv)
@@ -209,6 +250,9 @@ def main(argv=None) -> dict:
     for t in threads:
         results["triad_GBs"][t] = triad_bandwidth(t) / 1e9
         print(f"triad, {t} thread(s): {results['triad_GBs'][t]:.2f} GB/s")
+    if args.padding:
+        results["padding"] = compare_padding(sizes[-1], threads, seconds, results["triad_GBs"])
+        return finish(results, args.json)
 
     print(f"\n{'size':>6} {'precision':>9} {'threads':>7} {'MLUPS':>8} {'roofline':>9} {'fraction':>8}")
     for n in sizes:

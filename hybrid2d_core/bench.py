@@ -564,7 +564,7 @@ def markdown(ds, figures: str = "figures") -> str:
                 f"{unit} | memory [MB] | error | status |", "|---|---|---|---|---|---|---|---|---|---|"]
         for operator, precision, line in _members(ds, case):
             for j in line.resolution.values:
-                status = str(line.status.values[j])
+                status = str(line.status.values[j]).replace("|", "\\|")  # a pipe would end the cell
                 if not status:
                     continue
                 value = float(c.resolution_value.values[j])
@@ -689,9 +689,10 @@ def main(args, command: str = "hybrid2d bench") -> int:
             f" --operators {' '.join(args.operators)}" if args.operators else "") + (
             f" --merge {' '.join(args.merge)}" if args.merge else "")
         if args.merge:
-            timing = (f"merged from {len(args.merge)} results files run in parallel processes; the timed loops "
-                      f"add up to {float(ds.wall_time.sum()) / 60:.1f} minutes of wall time, "
-                      f"{float(ds.cpu_time.sum()) / 60:.1f} of CPU time")
+            files = "the results file of an earlier run" if len(args.merge) == 1 else \
+                f"merged from {len(args.merge)} results files of earlier runs"
+            timing = (f"{files}; the timed loops add up to {float(ds.wall_time.sum()) / 60:.1f} minutes of wall "
+                      f"time, {float(ds.cpu_time.sum()) / 60:.1f} of CPU time")
         else:
             timing = f"{(time.perf_counter() - started) / 60:.1f} minutes on this machine"
         intro = INTRO.format(command=f"{command}{arguments} --docs {args.docs}", mode=ds.attrs["mode"],

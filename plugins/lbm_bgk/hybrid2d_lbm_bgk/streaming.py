@@ -7,9 +7,10 @@ power-of-two size apart (a 1024^2 or 2048^2 lattice) all 18 map to the same set 
 4 KiB alias of the load/store unit: the kernel ran 1.8 times slower. Consecutive planes therefore start
 :data:`PLANE_SPACING` bytes apart modulo 4 KiB. Large planes (from :data:`LARGE_PLANE` bytes on) are also spaced
 :data:`LARGE_PLANE_SPACING` bytes apart modulo 1 MiB. Planes 192 B apart there left all 18 streams within 3.4 KiB
-of each other modulo 32 MiB, and 2048^2 float64 on 2 threads ran at 0.68 of the roofline instead of 0.75
-(most likely DRAM bank conflicts: streams that agree in the address bits above 4 KiB share a bank; measured
-2026-12-14, docs/performance/lbm_bgk.md).
+of each other modulo 32 MiB, and 2048^2 float64 on 2 threads ran at 0.68 of the roofline instead of 0.75.
+Planes 64 KiB + 192 B apart did as well as 37056 B, so it is not the L2's sets (64 KiB apart): the streams
+collide further out, in the L3's sets (512 KiB apart) or the DRAM banks; we did not separate the two
+(docs/performance/lbm_bgk.md).
 
 The arrays hold *post-collision* populations f*(t). One step reads f*(t) from ``src`` and writes f*(t+1) into
 ``dst``:
