@@ -78,8 +78,8 @@ def plane_size(ny: int, nx: int, itemsize: int) -> int:
 
 def allocate_populations(ny: int, nx: int, dtype, copies: int = 2) -> np.ndarray:
     """``copies`` population buffers as one zeroed (copies, 9, P) allocation, so that every plane of every copy
-    starts at its own offset modulo 4 KiB (and, for large planes, far from the others modulo 1 MiB). ``buffers[k]`` is a (9, P) C-contiguous buffer; ``cell_view`` gives
-    its (9, ny, nx) view."""
+    starts at its own offset modulo 4 KiB (and, for large planes, far from the others modulo 1 MiB).
+    ``buffers[k]`` is a (9, P) C-contiguous buffer; ``cell_view`` gives its (9, ny, nx) view."""
     dtype = np.dtype(dtype)
     return np.zeros((copies, 9, plane_size(ny, nx, dtype.itemsize)), dtype=dtype)
 
@@ -313,8 +313,8 @@ def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, coupled
     ``links[k]``/``wall[k]`` (see :func:`pull_links`), ``zh_kind[k]`` (0 none, 1 velocity, 2 pressure) with inward
     normal ``zh_normal[k]`` and ``zh_value[k]``. Cells with ``coupled_slot[k]`` >= 0 are coupled: they get the
     solid term of that entry of ``coupling`` (:func:`store_partially_saturated`), in a second loop: with the
-    coupled store in the first one, every cell paid 75 ns (the reference counts of the arrays of ``coupling``)
-    against 30 ns without it. ``field`` is None or (2, ny, nx).
+    coupled store in the first one, the collision and store of every cell cost 104 ns (the reference counts of
+    the arrays of ``coupling``) against 30 ns without it. ``field`` is None or (2, ny, nx).
     """
     f = np.empty(9, dtype=src.dtype)
     for k in range(start, stop):
