@@ -255,7 +255,7 @@ def strouhal_drive(sim) -> float:
 
 def drag_bounce_back_scene(cells: int) -> Scene:
     """Schafer et al. (1996) 2D-1 (Re = 20) with the lbm_bgk bounce-back obstacle, at most 10,000 steps per cell
-    of the diameter (float64 is steady after about 4,500: the viscous time grows like the resolution at a fixed
+    of the diameter (float64 is steady after about 4,300: the viscous time grows like the resolution at a fixed
     lattice velocity)."""
     from hybrid2d_lbm_bgk.cases import schafer_turek
 

@@ -110,7 +110,7 @@ def test_an_unknown_operator_is_refused_naming_the_installed_ones(command, capsy
 
 
 def _stops_before_steady(sim) -> float:
-    """One chunk of a Poiseuille start-up: far from steady; the error there is the L2 error of the drive."""
+    """One chunk of a Poiseuille start-up, far from steady, then the limit: a stand-in error of 0.5 there."""
     assert not bench.run_to_steady(sim, 10, 1e-9, sim.step_count + 10)
     raise bench.NotSteady(0.5, "still starting")
 
