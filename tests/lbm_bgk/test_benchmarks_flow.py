@@ -113,8 +113,8 @@ def strouhal(lift, dt_sample, diameter, speed):
     return diameter / (np.diff(times).mean() * speed), len(up)
 
 
-def schafer_turek_steady(cells_per_diameter, tol):
-    sim = Simulation(schafer_turek(20, cells_per_diameter))
+def schafer_turek_steady(cells_per_diameter, tol, u_max_lattice=0.05):
+    sim = Simulation(schafer_turek(20, cells_per_diameter, u_max_lattice=u_max_lattice))
     parabolic_start(sim.fluid, 0.3)
     run_to_steady(sim, 1000, tol, 300_000)
     fx, fy = sim.fluid.obstacle_forces()["cylinder"]
@@ -146,12 +146,18 @@ def test_schafer_turek_2d1_quick():
 
 @pytest.mark.full
 def test_schafer_turek_2d1_full():
-    """D = 10 and 20 cells. The staircase disc gives a first-order error in Cd (measured +7.0 % at D = 10, +3.2 %
-    at D = 20), so the check is on the first-order Richardson extrapolation 2 Cd(20) - Cd(10), which must lie
-    within 1 % of Schafer et al.'s band (measured 5.56), with the error at least 1.7 times smaller at D = 20;
-    L_a at D = 20 within 3 % (measured +1.8 %); mass flux constant to 1 %."""
-    coarse, _, _, _ = schafer_turek_steady(10, 1e-5)
-    fine, cl, length, flux = schafer_turek_steady(20, 1e-5)
+    """D = 20 and 40 cells at the same tau = 0.6 (U_m = 0.05 and 0.025 on the lattice: diffusive scaling, Mach
+    halved with dx). The staircase disc gives a first-order error in Cd, so the check is on the first-order
+    Richardson extrapolation 2 Cd(40) - Cd(20), which must lie within 1 % of Schafer et al.'s band, with the error
+    at least 1.7 times smaller at D = 40; L_a at D = 40 within 3 %; mass flux constant to 1 %. Measured
+    (2026-12-14): BGK +3.40 % and +1.59 %, extrapolation 5.568; TRT +2.19 % and +1.01 %, 5.570.
+
+    Not in acoustic scaling (the same U_m at every D, as before): tau then grows with D (0.55, 0.6, 0.7 at
+    D = 10, 20, 40), which moves BGK's bounce-back wall and TRT's odd relaxation rate, and the Mach error stays.
+    The error then stops falling at first order (BGK +7.11, +3.40, +2.03 %; TRT +3.22, +2.19, +1.69 %), and
+    which pair of resolutions passed depended on the operator (docs/validation/lbm_mrt.md)."""
+    coarse, _, _, _ = schafer_turek_steady(20, 1e-5, u_max_lattice=0.05)
+    fine, cl, length, flux = schafer_turek_steady(40, 1e-5, u_max_lattice=0.025)
     ref = SCHAFER_TUREK[20]
     assert within(2 * fine - coarse, ref["drag_coefficient"], 0.01), (coarse, fine)
     assert abs(coarse - 5.58) > 1.7 * abs(fine - 5.58), (coarse, fine)
