@@ -195,6 +195,12 @@ def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
     :func:`boundary_pass`). Each population is read through a view of the row it comes from, so that in the
     interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x."""
     s, d = row_views(src, dst, y, ny, nx)
+    _pull_collide_row(s, d, y, nx, rates, accel, field)
+
+
+@njit(error_model="numpy", inline="always")
+def _pull_collide_row(s, d, y, nx, rates, accel, field):
+    """:func:`stream_collide_row` on the row views ``s``, ``d`` of :func:`row_views`."""
     for x in range(1, nx - 1):
         _pull_collide(s, d, x, x - 1, x + 1, rates, accel, field, y)
     _pull_collide(s, d, 0, nx - 1, 1 % nx, rates, accel, field, y)
@@ -472,13 +478,11 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
     disc's width, ~10 cells, the checks cost what the vectors saved: 20.9 ms per step either way, 1,000 discs on
     1024^2, one thread.) The cells are inlined, with the arrays passed one by one: a function call per cell with the
     arrays as arguments cost ~150 ns (reference counts of each array)."""
-    stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
+    s, d = row_views(src, dst, y, ny, nx)
+    _pull_collide_row(s, d, y, nx, rates, accel, field)
     row_start, run_x, run_length, run_slot = coupled_rows
-    if row_start[y] == row_start[y + 1]:
-        return
     weight, velocity, exchange, moments, operator, keep = coupling
     noble = operator == OPERATOR_NOBLE
-    s, d = row_views(src, dst, y, ny, nx)
     for r in range(row_start[y], row_start[y + 1]):
         first = run_x[r]
         stop = first + run_length[r]
