@@ -110,7 +110,7 @@ def pieces(sim: Simulation, repeats: int) -> list[tuple[str, str, float]]:
         ("fluid.step with the coupled cells", "lbm_bgk", fluid.step),
         ("load_per_disc", "imb_noble",
          lambda: imb_kernels.load_per_disc(m.cell_start, m.disc, m.fraction, m.arm, exchange,
-                                           sim.particles.count)),
+                                           sim.particles.count, m.disc_start)),
     ]
     return [(name, owner, median_time(call, repeats)) for name, owner, call in calls]
 

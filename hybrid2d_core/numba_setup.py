@@ -8,8 +8,19 @@ the first run on a machine pays for compilation.
 from __future__ import annotations
 
 import os
+import types
 
 THREADING_LAYER = "omp"
+
+#: njit options of a kernel that creates and returns no array: no reference counting (numba's NRT).
+#: numba counts the references of every array a helper inlined at the IR level (``inline="always"``) receives, at
+#: every call: two atomic operations per array, 8 ns each on these machines. In a loop that calls such a helper
+#: per element that is most of the time: 127 against 5.6 ns per cell in imb_noble's serial ``cell_coupling``
+#: (8 arrays), 110 against 48 ns per cell in lbm_bgk's sparse boundary pass. (The loops inside ``prange`` do not
+#: count references, so the parallel kernels are not affected.) Without NRT the kernel cannot create arrays, and
+#: views it makes do not keep their base alive, which is safe while the caller holds the arrays. ``_nrt`` is an
+#: underscored option of numba's (numba.core.options.DefaultOptions): a numba without it refuses it at import.
+NO_REFERENCE_COUNTS = {"_nrt": False}
 
 
 def configure(threads: int | None = None):
@@ -22,3 +33,21 @@ def configure(threads: int | None = None):
     if threads is not None:
         numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
     return numba
+
+
+def threaded(function=None, *, serial=None, **options):
+    """Compile ``function`` twice: with ``prange`` spread over threads, and serially as ``.serial``. Small problems
+    use the serial one: waking the threads costs more than it saves there, and far more when the cores are busy
+    with other work. The serial copy has its own name, hence its own on-disk cache entry. ``options`` are njit
+    options of both (``cache=True`` always), ``serial`` extra ones of the serial copy (e.g. NO_REFERENCE_COUNTS).
+    Use as ``@threaded`` or ``@threaded(error_model="numpy", serial=NO_REFERENCE_COUNTS)``."""
+    if function is None:
+        return lambda f: threaded(f, serial=serial, **options)
+    njit = configure().njit
+    parallel = njit(cache=True, parallel=True, **options)(function)
+    copy = types.FunctionType(function.__code__, function.__globals__, function.__name__ + "_serial",
+                              function.__defaults__, function.__closure__)
+    copy.__qualname__ = function.__qualname__ + "_serial"
+    copy.__doc__ = function.__doc__
+    parallel.serial = njit(cache=True, **options, **(serial or {}))(copy)
+    return parallel

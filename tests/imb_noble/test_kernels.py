@@ -133,10 +133,12 @@ def test_box_fractions_match_the_oracle(method, variant):
     px, py = rng.uniform(0, 12, 3), rng.uniform(0, 10, 3)
     radius = np.array([1.3, 2.7, 4.1])
     box, offsets = kernels.bounding_boxes(px, py, radius, 12, 10, True, True)
-    kernel = kernels._box_fractions_serial if variant == "serial" else kernels._box_fractions_parallel
-    got = kernel(px, py, radius, box, offsets, method, 5, np.full(offsets[-1], np.nan))
+    kernel = kernels._box_fractions.serial if variant == "serial" else kernels._box_fractions
+    got, covered = np.full(offsets[-1], np.nan), np.full(4, -1)
+    kernel(px, py, radius, box, offsets, method, 5, got, covered)
     want = box_fractions_oracle(px, py, radius, box, method, 5)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-6 if method == kernels.EXACT else 1e-15)
+    np.testing.assert_array_equal(covered[1:], [np.count_nonzero(got[offsets[d]:offsets[d + 1]]) for d in range(3)])
 
 
 def group_oracle(px, py, box, nx, ny, box_fraction):
@@ -164,17 +166,22 @@ def group_oracle(px, py, box, nx, ny, box_fraction):
 @pytest.mark.parametrize("centres, shared", [(((3.2, 4.1), (9.7, 4.4), (15.1, 8.8)), False),
                                              (((3.2, 4.1), (6.0, 5.3), (17.5, 1.2)), True)],
                          ids=["apart", "overlapping_and_across_the_sides"])
-def test_group_by_cell_matches_the_oracle(centres, shared):
+@pytest.mark.parametrize("variant", ["serial", "parallel"])
+def test_group_by_cell_matches_the_oracle(centres, shared, variant, monkeypatch):
     nx, ny = 20, 12
     px, py = np.array(centres).T.copy()
     radius = np.array([2.5, 2.2, 3.0])
+    if variant == "parallel":
+        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
     box, offsets = kernels.bounding_boxes(px, py, radius, nx, ny, True, True)
-    box_fraction = kernels.box_fractions(px, py, radius, box, offsets, kernels.EXACT, 1, np.empty(offsets[-1]))
+    disc_start = np.full(4, -1)
+    box_fraction = kernels.box_fractions(px, py, radius, box, offsets, kernels.EXACT, 1, np.empty(offsets[-1]),
+                                         disc_start)
     seen, slot = lattice_scratch((ny, nx))
     total = offsets[-1]
     out = (np.full(total, -7), np.full(total + 1, -7), np.full(total, -7), np.full(total, np.nan),
            np.full((total, 2), np.nan))
-    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot,
+    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, disc_start, nx, ny, box_fraction, seen, slot,
                                                np.empty(total, np.int64), *out)
     cells, cell_start, disc, fraction, arm = group_oracle(px, py, box, nx, ny, box_fraction)
     assert (n_cells, n_entries) == (cells.size, disc.size)
@@ -185,6 +192,7 @@ def test_group_by_cell_matches_the_oracle(centres, shared):
     np.testing.assert_array_equal(out[3][:n_entries], fraction)
     np.testing.assert_array_equal(out[4][:n_entries], arm)
     assert np.all(slot == -1) and not seen.any()
+    np.testing.assert_array_equal(disc_start, np.concatenate([[0], np.cumsum(np.bincount(disc, minlength=3))]))
 
 
 def test_a_reused_workspace_gives_the_same_map():
@@ -212,7 +220,7 @@ def random_entries(rng, n, discs=4):
 
 
 @pytest.mark.parametrize("weighting", ["noble", "fraction"])
-@pytest.mark.parametrize("variant", ["_cell_coupling_serial", "_cell_coupling_parallel"])
+@pytest.mark.parametrize("variant", ["serial", "parallel"])
 def test_cell_coupling_matches_the_oracle(weighting, variant):
     """B of the summed fraction capped at 1 (Eq. 2.40 or B = eps) and the fraction-weighted solid velocity
     v + omega x arm of the cell's discs; a cell with one disc gets that disc's velocity exactly."""
@@ -220,8 +228,9 @@ def test_cell_coupling_matches_the_oracle(weighting, variant):
     n, tau = 40, 0.7
     cell_start, disc, fraction, arm, v, spin = random_entries(rng, n)
     code = {"noble": kernels.WEIGHT_NOBLE, "fraction": kernels.WEIGHT_FRACTION}[weighting]
-    got_b, got_v = getattr(kernels, variant)(cell_start, disc, fraction, arm, v, spin, tau, code,
-                                             np.full(n, np.nan), np.full((2, n), np.nan))
+    got_b, got_v = np.full(n, np.nan), np.full((2, n), np.nan)
+    kernel = kernels._cell_coupling_all.serial if variant == "serial" else kernels._cell_coupling_all
+    kernel(cell_start, disc, fraction, arm, v, spin, tau, code, got_b, got_v)
     solid = v[disc] + spin[disc, None] * np.stack([-arm[:, 1], arm[:, 0]], axis=1)  # per entry
     eps = np.add.reduceat(fraction, cell_start[:-1])
     capped = np.minimum(1.0, eps)
@@ -252,3 +261,22 @@ def test_load_per_disc_shares_each_cell_by_fraction():
     np.testing.assert_allclose(got_t, want_t, rtol=1e-13)
     np.testing.assert_allclose(got_f.sum(axis=0), exchange.sum(axis=1), rtol=1e-13)
     assert np.all(got_f[3] == 0) and got_t[3] == 0
+
+
+@pytest.mark.parametrize("variant", ["serial", "parallel"])
+def test_load_per_disc_without_shared_cells_sums_each_disc_alike(variant, monkeypatch):
+    """With one entry per cell and each disc's entries together (``disc_start``), the discs are summed on their
+    own, in parallel when many: the same sums in the same order as cell by cell, so bit for bit equal."""
+    rng = np.random.default_rng(11)
+    if variant == "parallel":
+        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
+    disc = np.repeat(np.arange(4), [7, 0, 12, 5])
+    n = disc.size
+    disc_start = np.array([0, 7, 7, 19, 24])
+    arm, exchange = rng.uniform(-4, 4, (n, 2)), rng.normal(size=(2, n))
+    cell_start = np.arange(n + 1)
+    got = kernels.load_per_disc(cell_start, disc, np.ones(n), arm, exchange, 4, disc_start)
+    want = kernels.load_per_disc(cell_start, disc, np.ones(n), arm, exchange, 4)
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+    assert np.all(got[0][1] == 0) and got[1][1] == 0

@@ -26,29 +26,15 @@ and B the disc.
 from __future__ import annotations
 
 import math
-import types
 
 import numpy as np
-from hybrid2d_core.numba_setup import configure
+from hybrid2d_core.numba_setup import configure, threaded
 
 numba = configure()
 njit = numba.njit
 prange = numba.prange
 
 LAW_COLUMNS = 5  # kn, ks, tan(phi), cohesion, zeta
-
-
-def threaded(function):
-    """Compile ``function`` twice: with ``prange`` spread over threads, and serially as ``.serial``. Small systems
-    use the serial one: waking the threads costs more than it saves there, and far more when the cores are busy
-    with other work. The serial copy has its own name, hence its own on-disk cache entry."""
-    parallel = njit(cache=True, parallel=True)(function)
-    copy = types.FunctionType(function.__code__, function.__globals__, function.__name__ + "_serial",
-                              function.__defaults__, function.__closure__)
-    copy.__qualname__ = function.__qualname__ + "_serial"
-    copy.__doc__ = function.__doc__
-    parallel.serial = njit(cache=True)(copy)
-    return parallel
 
 
 @njit(cache=True)

@@ -43,13 +43,16 @@ _WEIGHT_CODES = {"noble": kernels.WEIGHT_NOBLE, "fraction": kernels.WEIGHT_FRACT
 class CellMap:
     """The covered cells of one step: unique flat ``cells`` (what the fluid is told), and the entries (one per
     (cell, disc) pair with eps > 0) grouped by cell: entries ``cell_start[k]:cell_start[k+1]`` cover
-    ``cells[k]``. ``arm`` is cell centre minus disc centre in cells (unwrapped across periodic sides)."""
+    ``cells[k]``. ``arm`` is cell centre minus disc centre in cells (unwrapped across periodic sides).
+    ``disc_start``, when no cell is shared (else None): entry k covers cell k, and disc d's entries are
+    ``disc_start[d]:disc_start[d + 1]``."""
 
     cells: np.ndarray
     cell_start: np.ndarray
     disc: np.ndarray
     fraction: np.ndarray
     arm: np.ndarray
+    disc_start: np.ndarray | None = None
 
     @classmethod
     def empty(cls) -> "CellMap":
@@ -95,17 +98,18 @@ def build_cell_map(position, radius, shape, periodic, method: int, subcells: int
     box, offsets = kernels.bounding_boxes(px, py, radius, nx, ny, bool(periodic[0]), bool(periodic[1]))
     space = Workspace() if workspace is None else workspace
     total = int(offsets[-1])
+    disc_start = space.array("disc_start", px.size + 1, np.int64)
     box_fraction = kernels.box_fractions(px, py, radius, box, offsets, method, subcells,
-                                         space.array("box_fraction", total))
+                                         space.array("box_fraction", total), disc_start)
     seen, slot = lattice_scratch(shape) if scratch is None else scratch
     cells, cell_start = space.array("cells", total, np.int64), space.array("cell_start", total + 1, np.int64)
     disc, fraction, arm = space.array("disc", total, np.int64), space.array("fraction", total), \
         space.array("arm", (total, 2))
-    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot,
+    n_cells, n_entries = kernels.group_by_cell(px, py, box, offsets, disc_start, nx, ny, box_fraction, seen, slot,
                                                space.array("rank", total, np.int64), cells, cell_start, disc,
                                                fraction, arm)
     return CellMap(cells[:n_cells], cell_start[:n_cells + 1], disc[:n_entries], fraction[:n_entries],
-                   arm[:n_entries])
+                   arm[:n_entries], disc_start if n_cells == n_entries else None)
 
 
 @attrs.define
@@ -210,7 +214,7 @@ class NobleCoupler:
         m = self.cell_map
         force, torque = kernels.load_per_disc(m.cell_start, m.disc, m.fraction, m.arm,
                                               np.ascontiguousarray(self.fluid.coupled_exchange(), dtype=np.float64),
-                                              self.force.shape[0])
+                                              self.force.shape[0], m.disc_start)
         self.force = self.units.to_si(force, "force_per_depth") + self.buoyancy
         self.torque = self.units.to_si(torque, "torque_per_depth")
         self.particles.set_hydrodynamic_load(self.force, self.torque)

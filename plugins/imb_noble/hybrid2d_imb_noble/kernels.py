@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hybrid2d_core.numba_setup import configure
+from hybrid2d_core.numba_setup import NO_REFERENCE_COUNTS, configure, threaded
 
 numba = configure()
 njit = numba.njit
@@ -34,6 +34,9 @@ prange = numba.prange
 EXACT, SUBCELL, DISTANCE = 0, 1, 2
 #: Weightings B(eps, tau): Noble & Torczynski's Eq. 2.40, or B = eps.
 WEIGHT_NOBLE, WEIGHT_FRACTION = 0, 1
+#: Below this many box cells or coupled cells the serial variants run: a parallel launch costs more than the
+#: work (and far more on a loaded machine, where the OpenMP workers wait for a core).
+PARALLEL_THRESHOLD = 20_000
 
 
 # ------------------------------------------------------------------------------------------------ solid fraction
@@ -170,9 +173,9 @@ def bounding_boxes(px, py, radius, nx, ny, periodic_x, periodic_y):
 @njit(cache=True, error_model="numpy")
 def _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fraction):
     """Solid fraction of every cell of disc d's box, row by row: cell (ix0 + i, iy0 + j) goes to
-    ``fraction[offsets[d] + j * width + i]``. EXACT evaluates the primitives of :func:`_quadrant_area` once per
-    box column and row and combines them at the corners of the cut cells (:func:`_rectangle_area`); the other
-    methods call :func:`cell_fraction` per cell."""
+    ``fraction[offsets[d] + j * width + i]``; returns how many have eps > 0. EXACT evaluates the primitives of
+    :func:`_quadrant_area` once per box column and row and combines them at the corners of the cut cells
+    (:func:`_rectangle_area`); the other methods call :func:`cell_fraction` per cell."""
     ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
     r = radius[d]
     e = offsets[d]
@@ -203,22 +206,19 @@ def _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fract
             for i in range(width):
                 fraction[e] = cell_fraction(ix0 + i + 0.5 - px[d], ry, r, method, subcells)
                 e += 1
+    covered = 0
+    for e in range(offsets[d], offsets[d + 1]):
+        if fraction[e] > 0.0:
+            covered += 1
+    return covered
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def _box_fractions_parallel(px, py, radius, box, offsets, method, subcells, fraction):
-    """:func:`_disc_box_fractions` of every disc, in parallel over discs."""
+@threaded(error_model="numpy")
+def _box_fractions(px, py, radius, box, offsets, method, subcells, fraction, covered):
+    """:func:`_disc_box_fractions` of every disc, in parallel over discs (``.serial``: on one thread); disc d's
+    count of covered cells goes to ``covered[d + 1]``."""
     for d in prange(px.shape[0]):
-        _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fraction)
-    return fraction
-
-
-@njit(cache=True, error_model="numpy")
-def _box_fractions_serial(px, py, radius, box, offsets, method, subcells, fraction):
-    """:func:`_disc_box_fractions` of every disc, on one thread."""
-    for d in range(px.shape[0]):
-        _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fraction)
-    return fraction
+        covered[d + 1] = _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fraction)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -231,50 +231,110 @@ def _write_entry(place, d, eps, arm_x, arm_y, disc, fraction, arm):
 
 
 @njit(cache=True, error_model="numpy")
-def group_by_cell(px, py, box, offsets, nx, ny, box_fraction, seen, slot, rank, cells, cell_start, disc, fraction,
-                  arm):
+def _disc_entries(d, px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells,
+                  cell_start, disc, fraction, arm):
+    """The entries of disc d, from ``disc_start[d]`` on: one per box cell with eps > 0, row by row, with its flat
+    cell (wrapped on periodic axes), and ``cell_start`` as if no cell were shared (entry e covers cell e). The
+    number of covered cells of box row j goes to ``row_covered[row_offset[d] + j]``."""
+    ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
+    e = offsets[d]
+    place = disc_start[d]
+    for j in range(height):
+        row = ((iy0 + j) % ny) * nx
+        wx = ix0 % nx
+        row_first = place
+        for i in range(width):
+            if box_fraction[e] > 0.0:
+                cells[place] = row + wx
+                cell_start[place + 1] = place + 1
+                _write_entry(place, d, box_fraction[e], ix0 + i + 0.5 - px[d], iy0 + j + 0.5 - py[d], disc,
+                             fraction, arm)
+                place += 1
+            e += 1
+            wx = wx + 1 if wx + 1 < nx else 0
+        row_covered[row_offset[d] + j] = place - row_first
+
+
+@threaded(error_model="numpy")
+def _entries(px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells, cell_start,
+             disc, fraction, arm):
+    """:func:`_disc_entries` of every disc, in parallel over discs (``.serial``: on one thread)."""
+    cell_start[0] = 0
+    for d in prange(px.shape[0]):
+        _disc_entries(d, px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells,
+                      cell_start, disc, fraction, arm)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _mark_span(seen, low, high):
+    """Set bits low <= b < high of the bit set ``seen``; whether one of them was set already."""
+    marked = False
+    for word in range(low >> 6, ((high - 1) >> 6) + 1):
+        start = max(low - (word << 6), 0)
+        count = min(high - (word << 6), 64) - start
+        mask = (~np.uint64(0) >> np.uint64(64 - count)) << np.uint64(start)
+        if seen[word] & mask:
+            marked = True
+        seen[word] |= mask
+    return marked
+
+
+@njit(cache=True, error_model="numpy", **NO_REFERENCE_COUNTS)
+def _any_shared(box, disc_start, row_offset, row_covered, cells, nx, seen):
+    """Whether two discs' entries (:func:`_disc_entries`) cover the same cell, through ``seen``: a zeroed bit set
+    of the lattice (uint64 words, 1/64 of the lattice: it stays in the cache), left zeroed. A disc's covered cells
+    in one row of its box are an interval (a disc is convex), wrapped at most once at a periodic side: it is
+    marked a word at a time (cell by cell, each cell waited for the store of the one before into its word: 5
+    against 0.5 ns per cell)."""
+    shared = False
+    for clear in range(2):
+        for d in range(box.shape[0]):
+            place = disc_start[d]
+            for j in range(box[d, 3]):
+                count = row_covered[row_offset[d] + j]
+                if count == 0:
+                    continue
+                low = cells[place]
+                high = cells[place + count - 1] + 1
+                place += count
+                spans = ((low, high, 0, 0) if high > low else
+                         (low, low - low % nx + nx, high - 1 - (high - 1) % nx, high))  # wrapped: two pieces
+                for piece in range(2):
+                    a, b = spans[2 * piece], spans[2 * piece + 1]
+                    if b > a:
+                        if clear:
+                            for word in range(a >> 6, ((b - 1) >> 6) + 1):
+                                seen[word] = 0
+                        elif _mark_span(seen, a, b):
+                            shared = True
+    return shared
+
+
+def group_by_cell(px, py, box, offsets, disc_start, nx, ny, box_fraction, seen, slot, rank, cells, cell_start, disc,
+                  fraction, arm):
     """Keep the box cells with eps > 0 as entries and group them by cell in O(entries), without a sort.
 
     Fills the unique flat cell indices ``cells`` (in order of first appearance, disc by disc), the offsets
     ``cell_start`` (entries of ``cells[k]`` are ``cell_start[k]:cell_start[k + 1]``, in disc order) and per entry
     the disc, the fraction and the arm (cell centre - disc centre, unwrapped, so that a disc across a periodic
-    side keeps its geometry). Every array but ``seen`` and ``slot`` needs room for all box cells
-    (``offsets[-1]``, plus one for ``cell_start``). ``seen`` is a zeroed bit set of the lattice (uint64,
-    ceil(nx ny / 64) words) and ``slot`` a lattice-sized scratch array of -1, both left as they were found;
-    ``rank`` a scratch array. Returns the number of cells and of entries.
+    side keeps its geometry). ``disc_start`` (n + 1,) is where each disc's entries start when they are written
+    disc by disc (the prefix sums of the covered counts of :func:`box_fractions`). Every array but ``seen`` and
+    ``slot`` needs room for all box cells (``offsets[-1]``, plus one for ``cell_start``). ``seen`` is a zeroed bit
+    set of the lattice (uint64, ceil(nx ny / 64) words) and ``slot`` a lattice-sized scratch array of -1, both
+    left as they were found; ``rank`` a scratch array. Returns the number of cells and of entries.
 
-    One pass writes the entries in disc order, which is the grouped order when no two discs share a cell (one
-    entry per cell), and finds out whether some cell is shared in the bit set (1/64 of the lattice: it stays in
-    the cache, where the lattice-sized ``slot`` missed it at every box row); only then does
-    :func:`_group_shared` group the entries by cell.
+    The entries are written disc by disc, in parallel over discs from PARALLEL_THRESHOLD box cells: that is the
+    grouped order when no two discs share a cell (one entry per cell). A serial pass over the bit set then finds
+    out whether some cell is shared; only then does :func:`_group_shared` group the entries by cell.
     """
-    kept = 0
-    shared = False
-    cell_start[0] = 0
-    for d in range(px.shape[0]):
-        ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
-        e = offsets[d]
-        for j in range(height):
-            row = ((iy0 + j) % ny) * nx
-            wx = ix0 % nx
-            for i in range(width):
-                if box_fraction[e] > 0.0:
-                    cell = row + wx
-                    bit = np.uint64(1) << np.uint64(cell & 63)
-                    word = cell >> 6
-                    if seen[word] & bit:
-                        shared = True
-                    seen[word] |= bit
-                    cells[kept] = cell
-                    cell_start[kept + 1] = kept + 1
-                    _write_entry(kept, d, box_fraction[e], ix0 + i + 0.5 - px[d], iy0 + j + 0.5 - py[d], disc,
-                                 fraction, arm)
-                    kept += 1
-                e += 1
-                wx = wx + 1 if wx + 1 < nx else 0
-    for k in range(kept):
-        seen[cells[k] >> 6] = 0
-    if not shared:
+    row_offset = np.zeros(box.shape[0] + 1, dtype=np.int64)
+    np.cumsum(box[:, 3], out=row_offset[1:])
+    row_covered = np.empty(row_offset[-1], dtype=np.int64)
+    kernel = _entries if offsets[-1] >= PARALLEL_THRESHOLD else _entries.serial
+    kernel(px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells, cell_start, disc,
+           fraction, arm)
+    kept = int(disc_start[-1])
+    if not _any_shared(box, disc_start, row_offset, row_covered, cells, nx, seen):
         return kept, kept
     return _group_shared(px, py, box, offsets, box_fraction, slot, rank, kept, cells, cell_start, disc, fraction,
                          arm)
@@ -354,35 +414,25 @@ def _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_ve
     cell_velocity[1, k] = vy
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def _cell_coupling_parallel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
-                            weighting, cell_weight, cell_velocity):
-    """:func:`_cell_coupling` of every covered cell, in parallel."""
+@threaded(error_model="numpy", serial=NO_REFERENCE_COUNTS)
+def _cell_coupling_all(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                       cell_weight, cell_velocity):
+    """:func:`_cell_coupling` of every covered cell, in parallel (``.serial``: on one thread, without reference
+    counts, 22 times faster than with them)."""
     for k in prange(cell_weight.shape[0]):
         _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
                        weighting, cell_weight, cell_velocity)
-    return cell_weight, cell_velocity
 
 
-@njit(cache=True, error_model="numpy")
-def _cell_coupling_serial(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
-                          weighting, cell_weight, cell_velocity):
-    """:func:`_cell_coupling` of every covered cell, on one thread."""
-    for k in range(cell_weight.shape[0]):
-        _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
-                       weighting, cell_weight, cell_velocity)
-    return cell_weight, cell_velocity
-
-
-#: Below this many box cells or coupled cells the serial variants run: a parallel launch costs more than the
-#: work (and far more on a loaded machine, where the OpenMP workers wait for a core).
-PARALLEL_THRESHOLD = 20_000
-
-
-def box_fractions(px, py, radius, box, offsets, method, subcells, fraction):
-    """:func:`_disc_box_fractions` of every disc, in parallel over discs when there are many box cells."""
-    kernel = _box_fractions_parallel if offsets[-1] >= PARALLEL_THRESHOLD else _box_fractions_serial
-    return kernel(px, py, radius, box, offsets, method, subcells, fraction)
+def box_fractions(px, py, radius, box, offsets, method, subcells, fraction, disc_start):
+    """:func:`_disc_box_fractions` of every disc into ``fraction`` (returned), in parallel over discs when there are
+    many box cells; into ``disc_start`` (n + 1,) the prefix sums of the discs' covered cells (where each disc's
+    entries start in :func:`group_by_cell`)."""
+    kernel = _box_fractions if offsets[-1] >= PARALLEL_THRESHOLD else _box_fractions.serial
+    kernel(px, py, radius, box, offsets, method, subcells, fraction, disc_start)
+    disc_start[0] = 0
+    np.cumsum(disc_start[1:], out=disc_start[1:])
+    return fraction
 
 
 def cell_coupling(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
@@ -392,19 +442,32 @@ def cell_coupling(cell_start, entry_disc, entry_fraction, entry_arm, disc_veloci
     (2, n) the solid velocity v_s = v + omega x (x_cell - x_c) of its disc, or for a cell shared by several discs
     their fraction-weighted mean sum_s eps_s v_s / sum_s eps_s. Every entry has eps > 0 (as :func:`group_by_cell`
     leaves them). Parallel over cells from PARALLEL_THRESHOLD cells."""
-    kernel = _cell_coupling_parallel if cell_weight.shape[0] >= PARALLEL_THRESHOLD else _cell_coupling_serial
-    return kernel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
-                  cell_weight, cell_velocity)
+    kernel = _cell_coupling_all if cell_weight.shape[0] >= PARALLEL_THRESHOLD else _cell_coupling_all.serial
+    kernel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting, cell_weight,
+           cell_velocity)
+    return cell_weight, cell_velocity
 
 
-@njit(cache=True, error_model="numpy")
-def load_per_disc(cell_start, entry_disc, entry_fraction, entry_arm, exchange, count):
+def load_per_disc(cell_start, entry_disc, entry_fraction, entry_arm, exchange, count, disc_start=None):
     """Force (count, 2) and torque (count,) per disc from the momentum ``exchange`` (2, n) each covered cell gave
     the solid: a cell's exchange goes to its discs in proportion to their fractions, F_e = X eps_e / sum_s eps_s,
     and each disc sums F_e and arm_e x F_e over its entries (thesis Eqs. 2.42-2.43 with the sign of the momentum
-    removed from the fluid)."""
+    removed from the fluid). ``disc_start`` (n + 1,), given when no cell is shared (entry e is cell e, and disc
+    d's entries are ``disc_start[d]:disc_start[d + 1]``), lets the discs be summed in parallel; the sums are
+    the same, in the same order, either way."""
     force = np.zeros((count, 2))
     torque = np.zeros(count)
+    if disc_start is None:
+        _load_shared(cell_start, entry_disc, entry_fraction, entry_arm, exchange, force, torque)
+    else:
+        kernel = _load_by_disc if exchange.shape[1] >= PARALLEL_THRESHOLD else _load_by_disc.serial
+        kernel(disc_start, entry_arm, exchange, force, torque)
+    return force, torque
+
+
+@njit(cache=True, error_model="numpy")
+def _load_shared(cell_start, entry_disc, entry_fraction, entry_arm, exchange, force, torque):
+    """:func:`load_per_disc` cell by cell into the zeroed ``force`` and ``torque``, for any map."""
     for k in range(exchange.shape[1]):
         first = cell_start[k]
         last = cell_start[k + 1]
@@ -422,4 +485,19 @@ def load_per_disc(cell_start, entry_disc, entry_fraction, entry_arm, exchange, c
             force[d, 0] += fx
             force[d, 1] += fy
             torque[d] += entry_arm[e, 0] * fy - entry_arm[e, 1] * fx
-    return force, torque
+
+
+@threaded(error_model="numpy")
+def _load_by_disc(disc_start, entry_arm, exchange, force, torque):
+    """:func:`load_per_disc` of a map without shared cells, in parallel over discs (``.serial``: on one thread)."""
+    for d in prange(force.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        t = 0.0
+        for e in range(disc_start[d], disc_start[d + 1]):
+            fx += exchange[0, e]
+            fy += exchange[1, e]
+            t += entry_arm[e, 0] * exchange[1, e] - entry_arm[e, 1] * exchange[0, e]
+        force[d, 0] = fx
+        force[d, 1] = fy
+        torque[d] = t

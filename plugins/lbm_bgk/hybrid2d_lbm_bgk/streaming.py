@@ -47,7 +47,7 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from hybrid2d_core.numba_setup import configure
+from hybrid2d_core.numba_setup import NO_REFERENCE_COUNTS, configure
 
 numba = configure()
 njit = numba.njit
@@ -195,12 +195,6 @@ def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
     :func:`boundary_pass`). Each population is read through a view of the row it comes from, so that in the
     interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x."""
     s, d = row_views(src, dst, y, ny, nx)
-    _pull_collide_row(s, d, y, nx, rates, accel, field)
-
-
-@njit(error_model="numpy", inline="always")
-def _pull_collide_row(s, d, y, nx, rates, accel, field):
-    """:func:`stream_collide_row` on the row views ``s``, ``d`` of :func:`row_views`."""
     for x in range(1, nx - 1):
         _pull_collide(s, d, x, x - 1, x + 1, rates, accel, field, y)
     _pull_collide(s, d, 0, nx - 1, 1 % nx, rates, accel, field, y)
@@ -265,8 +259,7 @@ def pull_links(src, cell, links, wall, k, f):
 
     ``links[k, i]`` >= 0: plain pull from that flat cell (periodic neighbour, or the zero-gradient outflow source);
     -1: halfway bounce-back f_i = f*_opp(i)(x) + rho_x wall[k, i], with wall[k, i] = 6 w_i c_i.u_w for a wall moving
-    at u_w (Ladd 1994) and rho_x the cell's density at the previous step. Rows are indexed, not sliced: a row view
-    per cell cost 30 ns in reference counting (a third of the cell's time).
+    at u_w (Ladd 1994) and rho_x the cell's density at the previous step.
     """
     rho_prev = -1.0  # computed on the first moving-wall link only
     for i in range(9):
@@ -318,17 +311,21 @@ def boundary_pass(src, dst, table, start, stop, rates, accel, field, nx, coupled
     ``table`` = (cells, links, wall, zh_kind, zh_normal, zh_value): per listed cell k its flat index, link table
     ``links[k]``/``wall[k]`` (see :func:`pull_links`), ``zh_kind[k]`` (0 none, 1 velocity, 2 pressure) with inward
     normal ``zh_normal[k]`` and ``zh_value[k]``. Cells with ``coupled_slot[k]`` >= 0 are coupled: they get the
-    solid term of that entry of ``coupling`` (:func:`store_partially_saturated`), in a second loop: with the
-    coupled store in the first one, the collision and store of every cell cost 104 ns (the reference counts of
-    the arrays of ``coupling``) against 30 ns without it. ``field`` is None or (2, ny, nx).
+    solid term of that entry of ``coupling`` (:func:`store_partially_saturated`) stored over the fluid's collision.
+    ``field`` is None or (2, ny, nx).
     """
-    f = np.empty(9, dtype=src.dtype)
+    _boundary_cells(src, dst, table, start, stop, rates, accel, field, nx, coupled_slot, coupling,
+                    np.empty(9, dtype=src.dtype))
+
+
+@njit(error_model="numpy", **NO_REFERENCE_COUNTS)
+def _boundary_cells(src, dst, table, start, stop, rates, accel, field, nx, coupled_slot, coupling, f):
+    """The loop of :func:`boundary_pass`, ``f`` a scratch array of 9 populations. Without reference counts
+    (hybrid2d_core.numba_setup.NO_REFERENCE_COUNTS): 47 against 110 ns per cell for the channel's 1,280 cells on
+    one thread."""
     for k in range(start, stop):
-        if coupled_slot[k] < 0:
-            _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f)
-    for k in range(start, stop):
+        g, rho, ux, uy = _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f)
         if coupled_slot[k] >= 0:
-            g, rho, ux, uy = _redo_boundary_cell(src, dst, table, k, rates, accel, field, nx, f)
             store_partially_saturated(f, g, rho, ux, uy, dst, table[0][k], coupled_slot[k], coupling)
 
 
@@ -415,20 +412,20 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, noble, keep):
 
 
 @njit(error_model="numpy", inline="always")
-def _store_solid(f, g, rho, ux, uy, d, x, slot, weight, velocity, exchange, moments, noble, keep):
-    """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked, f* stored at index x of the
-    nine 1-D arrays ``d`` (the planes of a buffer, or the row views of the dense pass)."""
+def _store_solid(f, g, rho, ux, uy, dst, column, slot, weight, velocity, exchange, moments, noble, keep):
+    """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked: f* stored in column ``column``
+    of the (9, P) buffer ``dst``."""
     out, mx, my = solid_collision((f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]), g, rho, ux, uy,
                                   weight[slot], velocity[0, slot], velocity[1, slot], noble, keep)
-    d[0][x] = out[0]  # literal indices: a loop index into a tuple costs a copy of it per access
-    d[1][x] = out[1]
-    d[2][x] = out[2]
-    d[3][x] = out[3]
-    d[4][x] = out[4]
-    d[5][x] = out[5]
-    d[6][x] = out[6]
-    d[7][x] = out[7]
-    d[8][x] = out[8]
+    dst[0, column] = out[0]  # literal indices: a loop index into a tuple costs a copy of it per access
+    dst[1, column] = out[1]
+    dst[2, column] = out[2]
+    dst[3, column] = out[3]
+    dst[4, column] = out[4]
+    dst[5, column] = out[5]
+    dst[6, column] = out[6]
+    dst[7, column] = out[7]
+    dst[8, column] = out[8]
     exchange[0, slot] = mx
     exchange[1, slot] = my
     moments[0, slot] = rho
@@ -443,21 +440,25 @@ def store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling):
     receives and rho, ux, uy. A call per cell (the sparse pass): numba 0.68 lost the stores into the arrays of
     ``coupling`` when the tuple was unpacked in a function inlined at the IR level."""
     weight, velocity, exchange, moments, operator, keep = coupling
-    planes = (dst[0], dst[1], dst[2], dst[3], dst[4], dst[5], dst[6], dst[7], dst[8])
-    _store_solid(f, g, rho, ux, uy, planes, cell, slot, weight, velocity, exchange, moments,
-                 operator == OPERATOR_NOBLE, keep)
+    _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, operator == OPERATOR_NOBLE,
+                 keep)
 
 
 @njit(error_model="numpy", inline="always")
-def _saturate_coupled_cell(s, d, x, w, e, y, slot, accel, field, weight, velocity, exchange, moments, noble, keep):
-    """Coupled cell x of row y, away from any boundary, just after the dense pass over its row (row views ``s``
-    of ``src`` and ``d`` of ``dst``, and the wrapped neighbours w, e of
-    :func:`_pull_collide`): f pulled again, the fluid's collision g read back (both still in the cache), rho and
-    the half-force-corrected u = (sum_i f_i c_i + F/2) / rho of that collision recomputed (the contract of every
+def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel, field, weight, velocity, exchange,
+                           moments, noble, keep):
+    """Coupled cell x of row y, away from any boundary, just after the dense pass over its row: f pulled again
+    from the (9, P) buffer ``src`` (row offsets ``row``, ``south``, ``north`` and the wrapped neighbours w, e of
+    :func:`_pull_collide`), the fluid's collision g read back from ``dst`` (both still in the cache), rho and the
+    half-force-corrected u = (sum_i f_i c_i + F/2) / rho of that collision recomputed (the contract of every
     operator's collision), and the solid term of entry ``slot`` stored over g (:func:`_store_solid`). Not redoing
-    the collision keeps this independent of the operator."""
-    f = (s[0][x], s[1][w], s[2][x], s[3][e], s[4][x], s[5][w], s[6][e], s[7][e], s[8][w])
-    g = (d[0][x], d[1][x], d[2][x], d[3][x], d[4][x], d[5][x], d[6][x], d[7][x], d[8][x])
+    the collision keeps this independent of the operator. The buffers are indexed whole, as in the sparse pass
+    (through the 18 row views of the dense pass it ran no faster)."""
+    column = row + x
+    f = (src[0, column], src[1, row + w], src[2, south + x], src[3, row + e], src[4, north + x], src[5, south + w],
+         src[6, south + e], src[7, north + e], src[8, north + w])
+    g = (dst[0, column], dst[1, column], dst[2, column], dst[3, column], dst[4, column], dst[5, column],
+         dst[6, column], dst[7, column], dst[8, column])
     rho = 0.0 + f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8]
     jx = 0.0 + f[1] - f[3] + f[5] - f[6] - f[7] + f[8]
     jy = 0.0 + f[2] - f[4] + f[5] + f[6] - f[7] - f[8]
@@ -465,7 +466,7 @@ def _saturate_coupled_cell(s, d, x, w, e, y, slot, accel, field, weight, velocit
         forcing = cell_forcing(accel, field, y, x)
         jx += 0.5 * (rho * forcing[0] + forcing[2])
         jy += 0.5 * (rho * forcing[1] + forcing[3])
-    _store_solid(f, g, rho, jx / rho, jy / rho, d, x, slot, weight, velocity, exchange, moments, noble, keep)
+    _store_solid(f, g, rho, jx / rho, jy / rho, dst, column, slot, weight, velocity, exchange, moments, noble, keep)
 
 
 @njit(error_model="numpy")
@@ -478,11 +479,13 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
     disc's width, ~10 cells, the checks cost what the vectors saved: 20.9 ms per step either way, 1,000 discs on
     1024^2, one thread.) The cells are inlined, with the arrays passed one by one: a function call per cell with the
     arrays as arguments cost ~150 ns (reference counts of each array)."""
-    s, d = row_views(src, dst, y, ny, nx)
-    _pull_collide_row(s, d, y, nx, rates, accel, field)
+    stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
     row_start, run_x, run_length, run_slot = coupled_rows
     weight, velocity, exchange, moments, operator, keep = coupling
     noble = operator == OPERATOR_NOBLE
+    row = y * nx
+    south = (y - 1 if y > 0 else ny - 1) * nx
+    north = (y + 1 if y < ny - 1 else 0) * nx
     for r in range(row_start[y], row_start[y + 1]):
         first = run_x[r]
         stop = first + run_length[r]
@@ -490,15 +493,15 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
         lo = first
         hi = stop if stop < nx else nx - 1
         if lo == 0:
-            _saturate_coupled_cell(s, d, 0, nx - 1, 1 % nx, y, shift, accel, field, weight, velocity,
-                                   exchange, moments, noble, keep)
+            _saturate_coupled_cell(src, dst, row, south, north, 0, nx - 1, 1 % nx, y, shift, accel, field, weight,
+                                   velocity, exchange, moments, noble, keep)
             lo = 1
         for x in range(lo, hi):
-            _saturate_coupled_cell(s, d, x, x - 1, x + 1, y, x + shift, accel, field, weight, velocity,
-                                   exchange, moments, noble, keep)
-        if stop == nx and nx > 1:
-            _saturate_coupled_cell(s, d, nx - 1, nx - 2, 0, y, nx - 1 + shift, accel, field, weight,
+            _saturate_coupled_cell(src, dst, row, south, north, x, x - 1, x + 1, y, x + shift, accel, field, weight,
                                    velocity, exchange, moments, noble, keep)
+        if stop == nx and nx > 1:
+            _saturate_coupled_cell(src, dst, row, south, north, nx - 1, nx - 2, 0, y, nx - 1 + shift, accel, field,
+                                   weight, velocity, exchange, moments, noble, keep)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -529,6 +532,8 @@ def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start,
     inverse_nx = 1.0 / nx
     runs = 0
     previous = -2  # the cell of entry k - 1 when it extends a run, else -2
+    row_end = 0  # the first cell after the row of the open run
+    length = 0  # of the open run, run runs - 1 (kept out of memory: each cell waited for the store of the last)
     for k in range(cells.shape[0]):
         cell = cells[k]
         listed = boundary_index[cell] if boundary_slot.shape[0] else -1  # the lattice-sized lookup if needed
@@ -536,17 +541,22 @@ def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start,
             boundary_slot[listed] = k
             previous = -2
             continue
-        if cell == previous + 1 and cell - run_row[runs - 1] * nx < nx:
-            run_length[runs - 1] += 1
+        if cell == previous + 1 and cell < row_end:
+            length += 1
         else:
+            if runs:
+                run_length[runs - 1] = length
             y = row_of(cell, nx, inverse_nx)
+            row_end = (y + 1) * nx
             run_row[runs] = y
             run_x[runs] = cell - y * nx
             run_slot[runs] = k
-            run_length[runs] = 1
+            length = 1
             row_start[y + 1] += 1
             runs += 1
         previous = cell
+    if runs:
+        run_length[runs - 1] = length
     for y in range(ny):
         row_start[y + 1] += row_start[y]
     # place the runs by row: row_start[y] is the next free place of row y meanwhile; run_row becomes the order
