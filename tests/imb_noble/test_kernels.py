@@ -164,8 +164,11 @@ def group_oracle(px, py, box, nx, ny, box_fraction):
 
 
 @pytest.mark.parametrize("centres, shared", [(((3.2, 4.1), (9.7, 4.4), (15.1, 8.8)), False),
-                                             (((3.2, 4.1), (6.0, 5.3), (17.5, 1.2)), True)],
-                         ids=["apart", "overlapping_and_across_the_sides"])
+                                             (((3.2, 4.1), (6.0, 5.3), (17.5, 1.2)), True),
+                                             (((0.6, 0.7), (7.0, 5.0), (14.0, 7.0)), False),
+                                             (((0.0, 6.0), (8.0, 6.0), (16.0, 6.0)), True)],
+                         ids=["apart", "overlapping_and_across_the_sides", "apart_across_the_sides",
+                              "shared_only_across_a_side"])
 @pytest.mark.parametrize("variant", ["serial", "parallel"])
 def test_group_by_cell_matches_the_oracle(centres, shared, variant, monkeypatch):
     nx, ny = 20, 12
