@@ -115,6 +115,27 @@ def _whole_cell(dx, dy, r):
     return -1.0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _subcell_fraction(dx, dy, r, subcells):
+    """SUBCELL's fraction of a cell the circle cuts: the share of ``subcells`` x ``subcells`` sub-cell centres
+    inside the disc."""
+    inside = 0
+    h = 1.0 / subcells
+    for i in range(subcells):
+        sx = dx - 0.5 + (i + 0.5) * h
+        for j in range(subcells):
+            sy = dy - 0.5 + (j + 0.5) * h
+            if sx * sx + sy * sy < r * r:
+                inside += 1
+    return inside / (subcells * subcells)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _distance_fraction(dx, dy, r):
+    """DISTANCE's fraction: the ramp clip(r + 1/2 - |d|, 0, 1) of the distance |d| to the cell centre."""
+    return min(1.0, max(0.0, r + 0.5 - math.sqrt(dx * dx + dy * dy)))
+
+
 @njit(cache=True, error_model="numpy")
 def cell_fraction(dx, dy, r, method, subcells):
     """Solid fraction of the unit cell whose centre is at (dx, dy) from the centre of a disc of radius ``r``.
@@ -130,16 +151,8 @@ def cell_fraction(dx, dy, r, method, subcells):
     if method == EXACT:
         return min(1.0, disc_square_area(dx - 0.5, dy - 0.5, dx + 0.5, dy + 0.5, r))
     if method == SUBCELL:
-        inside = 0
-        h = 1.0 / subcells
-        for i in range(subcells):
-            sx = dx - 0.5 + (i + 0.5) * h
-            for j in range(subcells):
-                sy = dy - 0.5 + (j + 0.5) * h
-                if sx * sx + sy * sy < r * r:
-                    inside += 1
-        return inside / (subcells * subcells)
-    return min(1.0, max(0.0, r + 0.5 - math.sqrt(dx * dx + dy * dy)))
+        return _subcell_fraction(dx, dy, r, subcells)
+    return _distance_fraction(dx, dy, r)
 
 
 # ------------------------------------------------------------------------------------------------------- mapping
@@ -175,7 +188,7 @@ def _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fract
     """Solid fraction of every cell of disc d's box, row by row: cell (ix0 + i, iy0 + j) goes to
     ``fraction[offsets[d] + j * width + i]``; returns how many have eps > 0. EXACT evaluates the primitives of
     :func:`_quadrant_area` once per box column and row and combines them at the corners of the cut cells
-    (:func:`_rectangle_area`); the other methods call :func:`cell_fraction` per cell."""
+    (:func:`_rectangle_area`); the other methods test each cell as :func:`cell_fraction` does."""
     ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
     r = radius[d]
     e = offsets[d]
@@ -200,11 +213,18 @@ def _disc_box_fractions(d, px, py, radius, box, offsets, method, subcells, fract
                                                            primitive[i + 1], y0, a0, pa0, y1, a1, pa1, r))
                 e += 1
             y0, a0, pa0 = y1, a1, pa1
-    else:
+    else:  # the helpers inlined: a call of cell_fraction per cell cost 5-7 ns
         for j in range(height):
             ry = iy0 + j + 0.5 - py[d]
             for i in range(width):
-                fraction[e] = cell_fraction(ix0 + i + 0.5 - px[d], ry, r, method, subcells)
+                rx = ix0 + i + 0.5 - px[d]
+                whole = _whole_cell(rx, ry, r)
+                if whole >= 0.0:
+                    fraction[e] = whole
+                elif method == SUBCELL:
+                    fraction[e] = _subcell_fraction(rx, ry, r, subcells)
+                else:
+                    fraction[e] = _distance_fraction(rx, ry, r)
                 e += 1
     covered = 0
     for e in range(offsets[d], offsets[d + 1]):
