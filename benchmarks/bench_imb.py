@@ -1,6 +1,7 @@
 """Speed of the imb_noble coupling: coupled MLUPS relative to the same lattice without particles, in one run.
 
     python benchmarks/bench_imb.py [--size 1024] [--steps 40] [--quick] [--pieces] [--cpu]
+    python benchmarks/bench_imb.py --scenes
 
 Cases (periodic lattice, water, tau = 0.8, discs of d = 10 cells, free, no gravity, one DEM substep per step):
 fluid alone; 1 disc; 1,000 discs (about 8 % of the area at 1024^2). Then the cost of the coupling phases
@@ -8,6 +9,9 @@ fluid alone; 1 disc; 1,000 discs (about 8 % of the area at 1024^2). Then the cos
 not with the lattice. Each figure is the median over repeats of the wall time per step of that phase. The run's
 start time (UTC) and the load average before and after it are printed, to say whether the machine was quiet.
 ``--pieces`` adds the 1,000-disc case split into the calls of the coupler and of the fluid, each repeated alone.
+``--scenes`` instead times whole steps of three small coupled scenes of the validation cases (hybrid2d_imb_noble.cases:
+the dragged disc, the settling disc at d = 20, the Turek channel with a fixed disc at d = 20), where the
+boundaries and the serial kernels of small maps matter.
 ``--cpu`` runs on one thread and times with that thread's CPU time instead of the wall clock: on a loaded machine
 it leaves out the time the process waited for a core (not the slowdown of sharing caches and memory with others).
 """
@@ -115,6 +119,27 @@ def pieces(sim: Simulation, repeats: int) -> list[tuple[str, str, float]]:
     return [(name, owner, median_time(call, repeats)) for name, owner, call in calls]
 
 
+def scene_times(blocks: int = 7, steps: int = 200) -> list[tuple[str, float]]:
+    """(scene, median seconds per step over ``blocks`` blocks of ``steps`` steps, after 20 warm-up steps) of the
+    small coupled scenes of ``--scenes``."""
+    from hybrid2d_imb_noble import cases
+
+    scenes = (("dragged disc, 200 x 60, d = 12", cases.dragged_disc()),
+              ("settling disc, d = 20", cases.settling_scene(20)),
+              ("Turek channel, fixed disc, d = 20", cases.turek_channel(20, coupled=True)))
+    results = []
+    for name, case in scenes:
+        sim = Simulation(case)
+        sim.advance(20)
+        samples = []
+        for _ in range(blocks):
+            start = clock()
+            sim.advance(steps)
+            samples.append((clock() - start) / steps)
+        results.append((name, statistics.median(samples)))
+    return results
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--size", type=int, default=1024)
@@ -122,6 +147,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="256^2, 10 steps (a smoke run)")
     parser.add_argument("--pieces", action="store_true", help="also time each call of the 1,000-disc step alone")
     parser.add_argument("--cpu", action="store_true", help="one thread, timed by its CPU time (a loaded machine)")
+    parser.add_argument("--scenes", action="store_true", help="only the small coupled scenes, whole steps")
     args = parser.parse_args()
     size, steps = (256, 10) if args.quick else (args.size, args.steps)
     cells = size * size
@@ -133,8 +159,14 @@ def main() -> None:
         clock = time.thread_time
     started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     print(f"{started}, load average {_load()}")
-    print(f"lattice {size} x {size}, {steps} steps per case, numba threads {numba.get_num_threads()}, "
-          f"{'CPU time of the main thread' if args.cpu else 'wall clock'}")
+    timing = f"numba threads {numba.get_num_threads()}, {'CPU time of the main thread' if args.cpu else 'wall clock'}"
+    if args.scenes:
+        print(f"small coupled scenes, whole steps, {timing}")
+        for name, seconds in scene_times():
+            print(f"  {name:<36} {seconds * 1e6:8.1f} us/step")
+        print(f"load average at the end {_load()}")
+        return
+    print(f"lattice {size} x {size}, {steps} steps per case, {timing}")
     base = phase_times(Simulation(scene(size, 0)), steps)["fluid"]
     print(f"fluid alone: {base * 1e3:8.2f} ms/step  {cells / base / 1e6:7.1f} MLUPS")
     print(f"{'discs':>6} {'covered':>8} {'map':>8} {'fluid':>8} {'exchange':>9} {'DEM':>8} {'total':>8} "
