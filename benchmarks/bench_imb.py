@@ -87,36 +87,46 @@ def median_time(call, repeats: int) -> float:
 
 def pieces(sim: Simulation, repeats: int) -> list[tuple[str, str, float]]:
     """(call, owner, median seconds) of every call of a coupled step, each repeated alone on the state after
-    three steps."""
+    three steps. The fluid is handed the cells of two consecutive steps in turn, which differ by a few dozen
+    cells, as in a run."""
     coupler, fluid = sim.coupler, sim.fluid
-    sim.advance(3)
+    tau = float(fluid.relaxation_time)
+    maps = []
+    for steps in (3, 1):
+        sim.advance(steps)
+        m = coupler.cell_map
+        weight, solid_velocity = np.empty(m.cells.size), np.empty((2, m.cells.size))
+        imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity,
+                                  coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, weight, solid_velocity)
+        maps.append((m.cells.copy(), weight, solid_velocity))
     state = sim.particles.state()
     position = coupler.units.to_lattice(np.asarray(state["position"], dtype=float), "length")
     radius = coupler.units.to_lattice(np.asarray(state["radius"], dtype=float), "length")
     m = coupler.cell_map
     space = imb_coupler.Workspace()
-    n = m.cells.size
-    weight, solid_velocity = np.empty(n), np.empty((2, n))
-    tau = float(fluid.relaxation_time)
-    imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity, coupler._disc_spin,
-                              tau, imb_kernels.WEIGHT_NOBLE, weight, solid_velocity)
     exchange = np.ascontiguousarray(fluid.coupled_exchange())
+    turn = [0]
+
+    def hand_the_other_cells():
+        turn[0] = 1 - turn[0]
+        fluid.set_coupled_cells(*maps[turn[0]], "noble")
+
     calls = [
         ("build_cell_map (fractions, grouping)", "imb_noble",
          lambda: imb_coupler.build_cell_map(position, radius, fluid.shape, (True, True), imb_kernels.EXACT, 4,
                                             coupler._scratch, space)),
         ("cell_coupling (B, solid velocity)", "imb_noble",
          lambda: imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity,
-                                           coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, weight,
-                                           solid_velocity)),
-        ("fluid.set_coupled_cells", "lbm_bgk",
-         lambda: fluid.set_coupled_cells(m.cells, weight, solid_velocity, "noble")),
+                                           coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, *maps[1][1:])),
+        ("fluid.set_coupled_cells (new cells)", "lbm_bgk", hand_the_other_cells),
         ("fluid.step with the coupled cells", "lbm_bgk", fluid.step),
         ("load_per_disc", "imb_noble",
          lambda: imb_kernels.load_per_disc(m.cell_start, m.disc, m.fraction, m.arm, exchange,
                                            sim.particles.count, m.disc_start)),
     ]
-    return [(name, owner, median_time(call, repeats)) for name, owner, call in calls]
+    timed = [(name, owner, median_time(call, repeats)) for name, owner, call in calls]
+    fluid.set_coupled_cells(*maps[1], "noble")
+    return timed
 
 
 def scene_times(blocks: int = 7, steps: int = 200) -> list[tuple[str, float]]:
