@@ -16,7 +16,7 @@ THREADING_LAYER = "omp"
 #: numba counts the references of every array a helper inlined at the IR level (``inline="always"``) receives, at
 #: every call: two atomic operations per array, 8 ns each on these machines. In a loop that calls such a helper
 #: per element that is most of the time: 127 against 5.6 ns per cell in imb_noble's serial ``cell_coupling``
-#: (8 arrays), 110 against 48 ns per cell in lbm_bgk's sparse boundary pass. (The loops inside ``prange`` do not
+#: (8 arrays), 110 against 47 ns per cell in lbm_bgk's sparse boundary pass. (The loops inside ``prange`` do not
 #: count references, so the parallel kernels are not affected.) Without NRT the kernel cannot create arrays, and
 #: views it makes do not keep their base alive, which is safe while the caller holds the arrays. ``_nrt`` is an
 #: underscored option of numba's (numba.core.options.DefaultOptions): a numba without it refuses it at import.

@@ -304,8 +304,7 @@ def _any_shared(box, disc_start, row_offset, row_covered, cells, nx, seen):
     """Whether two discs' entries (:func:`_disc_entries`) cover the same cell, through ``seen``: a zeroed bit set
     of the lattice (uint64 words, 1/64 of the lattice: it stays in the cache), left zeroed. A disc's covered cells
     in one row of its box are an interval (a disc is convex), wrapped at most once at a periodic side: it is
-    marked a word at a time (cell by cell, each cell waited for the store of the one before into its word: 0.49
-    against 0.16-0.18 ms for 100,000 cells)."""
+    marked a word at a time (0.16-0.18 ms for 100,000 cells; bit by bit, cell by cell, 0.49 ms)."""
     shared = False
     for clear in range(2):
         for d in range(box.shape[0]):
