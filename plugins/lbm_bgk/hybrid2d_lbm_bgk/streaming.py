@@ -348,10 +348,6 @@ def column_moments(populations, column):
 #: non-equilibrium part, or the superposition operator that Owen et al. (2011) compare with it (Holdych 2003).
 SOLID_OPERATORS = {"noble": 0, "superposition": 1}
 OPERATOR_NOBLE = SOLID_OPERATORS["noble"]
-#: The solid term may fuse a multiply and an add into one FMA instruction (LLVM's "contract", one rounding instead of
-#: two; no other fast-math licence): the scalar term is instruction-bound, 54 against 60 ns per covered cell on one
-#: thread (1,000 discs on 1024^2). The loops that compute it are compiled with this.
-SOLID_TERM_FASTMATH = {"contract"}
 
 
 def coupling_arrays(weight, solid_velocity, exchange, moments, operator: str, tau: float) -> tuple:
@@ -437,7 +433,7 @@ def _store_solid(f, g, rho, ux, uy, dst, column, slot, weight, velocity, exchang
     moments[2, slot] = uy
 
 
-@njit(error_model="numpy", fastmath=SOLID_TERM_FASTMATH)
+@njit(error_model="numpy")
 def store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling):
     """Store :func:`solid_collision` of a cell in column ``cell`` of ``dst``, with B and the solid velocity of
     entry ``slot`` of ``coupling`` (:func:`coupling_arrays`); record in that entry the momentum the solid
@@ -473,7 +469,7 @@ def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel,
     _store_solid(f, g, rho, jx / rho, jy / rho, dst, column, slot, weight, velocity, exchange, moments, noble, keep)
 
 
-@njit(error_model="numpy", fastmath=SOLID_TERM_FASTMATH)
+@njit(error_model="numpy")
 def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled_rows, coupling):
     """:func:`stream_collide_row` of row y, then :func:`_saturate_coupled_cell` for the coupled interior cells of
     that row, run by run: ``coupled_rows`` = (row_start (ny + 1,), run_x, run_length, run_slot) from
