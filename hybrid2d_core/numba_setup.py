@@ -22,6 +22,15 @@ THREADING_LAYER = "omp"
 #: underscored option of numba's (numba.core.options.DefaultOptions): a numba without it refuses it at import.
 NO_REFERENCE_COUNTS = {"_nrt": False}
 
+#: njit options that let LLVM fuse a * b + c into one rounding (an FMA instruction; numba's fastmath flag
+#: "contract" alone, no other reordering), for arithmetic-bound kernels whose exact rounding no test pins down.
+FUSED_MULTIPLY_ADD = {"fastmath": {"contract"}}
+#: njit options of a function that kernels with and without FUSED_MULTIPLY_ADD both call. A function compiled
+#: while another compiles inherits that one's fastmath flags unless it sets its own (numba.core.cpu,
+#: ``flags.inherit_if_not_set("fastmath")``), and every later caller reuses that compiled version: without this its
+#: rounding would depend on which kernel happened to compile it first.
+EXACT_ROUNDING = {"fastmath": False}
+
 
 def configure(threads: int | None = None):
     """Select the OpenMP threading layer (before any parallel kernel runs) and optionally cap the threads.

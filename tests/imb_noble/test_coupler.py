@@ -192,27 +192,26 @@ def test_buoyancy_from_a_hydrostatic_fluid(weighting):
     assert abs(coupler.force[0, 0]) < 1e-6 * coupler.force[0, 1]
 
 
-class KeepingBGK(PeriodicBGK):
-    """A fluid that keeps the cell array it is handed, builds its own index arrays from it (``indexed``) and
-    skips that when the next array is equal to the one it kept (as lbm_bgk does)."""
+class CopyingBGK(PeriodicBGK):
+    """A fluid that keeps a copy of the cells it is handed (SupportsPartialSaturation: the coupler may reuse its
+    array) and rebuilds its index of them (``indexed``) only when the next cells differ, as lbm_bgk does."""
 
     indexed: np.ndarray = None
 
     def set_coupled_cells(self, cells, weight, solid_velocity, operator):
         if not np.array_equal(self.cells, cells):
-            self.cells = cells
+            self.cells = np.array(cells)
             self.indexed = np.array(cells)
         self.weight, self.solid_velocity, self.solid_operator = weight, solid_velocity, operator
 
 
-def test_a_fluid_that_keeps_the_cell_array_sees_every_change():
-    # The map is written into arrays kept between steps; the fluid must still see each change of the covered
-    # cells, also after steps where nothing changed (when it kept the array from an earlier step).
-    fluid = KeepingBGK((30, 30), 0.8, LATTICE)
+def test_the_fluid_sees_every_change_of_the_covered_cells():
+    # The map is written into arrays the coupler reuses from step to step; the fluid must still be told each
+    # change of the covered cells, also after steps where nothing changed.
+    fluid = CopyingBGK((30, 30), 0.8, LATTICE)
     discs = FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1), fixed=np.ones(1, bool))
     coupler = coupled(fluid, discs)
     for shift in (0.0, 0.0, 0.0, 2.0, 2.0, 3.5, 3.5, 3.5, 6.0):
         discs.position[:] = [10.2 + shift, 12.3]
         coupler.map_particles()
         np.testing.assert_array_equal(fluid.indexed, coupler.cell_map.cells)
-        np.testing.assert_array_equal(fluid.cells, fluid.indexed)

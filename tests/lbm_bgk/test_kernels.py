@@ -135,7 +135,7 @@ def test_boundary_pass_bounce_back_and_moving_wall():
 
 def no_coupling():
     """The coupling tuple of no coupled cell."""
-    return streaming.coupling_arrays(np.zeros(0), np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((3, 0)), "noble", 0.8)
+    return streaming.coupling_arrays(np.zeros(0), np.zeros((2, 0)), np.zeros((2, 0)), "noble", 0.8)
 
 
 def coupling_of(rng, n, operator, tau):
@@ -144,8 +144,7 @@ def coupling_of(rng, n, operator, tau):
     weight = rng.uniform(0.05, 1.0, n)
     weight[0] = 1.0
     velocity = rng.uniform(-0.04, 0.04, (2, n))
-    return streaming.coupling_arrays(weight, velocity, np.full((2, n), np.nan), np.full((3, n), np.nan), operator,
-                                     tau)
+    return streaming.coupling_arrays(weight, velocity, np.full((2, n), np.nan), operator, tau)
 
 
 @pytest.mark.parametrize("operator", ["noble", "superposition"])
@@ -176,11 +175,10 @@ def test_coupled_dense_pass_is_pull_collision_and_solid_term(operator, forcing, 
     rho = pre.sum(axis=0)
     force = None if accel is None else np.stack([rho * accel[0], rho * accel[1]]) + field.reshape(2, -1)[:, cells]
     weight, velocity = coupling[0][slots], coupling[1][:, slots]
-    want, exchange, rho, u = oracle_solid_term(pre, oracle_collide(pre, tau, force), weight, velocity, operator,
+    want, exchange, _, _ = oracle_solid_term(pre, oracle_collide(pre, tau, force), weight, velocity, operator,
                                                tau, force)
     np.testing.assert_allclose(out.reshape(9, -1)[:, cells], want, rtol=0, atol=1e-15)
     np.testing.assert_allclose(coupling[2][:, slots], exchange, rtol=0, atol=1e-16)
-    np.testing.assert_allclose(coupling[3][:, slots], np.vstack([rho, u]), rtol=1e-14, atol=1e-17)
     untouched = np.setdiff1d(np.arange(ny * nx), cells)
     np.testing.assert_array_equal(out.reshape(9, -1)[:, untouched], dense.reshape(9, -1)[:, untouched])
     # mass stays; the momentum the solid term gives the fluid is what the solid receives
@@ -283,7 +281,7 @@ def test_solid_term_vanishes_for_a_solid_moving_with_the_fluid():
     rates = kernels.BGKRates(1 / 0.7)
     cells = np.arange(ny * nx)
     coupling = streaming.coupling_arrays(np.linspace(0.1, 1, ny * nx), np.repeat(velocity[:, None], ny * nx, 1),
-                                         np.zeros((2, ny * nx)), np.zeros((3, ny * nx)), "noble", 0.7)
+                                         np.zeros((2, ny * nx)), "noble", 0.7)
     kernels.stream_collide_coupled_serial(src, dst, ny, nx, rates, None, None, coupled_rows(cells, ny, nx), coupling)
     np.testing.assert_allclose(out, f, rtol=1e-15)
     # u is recomputed from f: each Omega^S_i is a difference of populations of ~0.1 (ulp 1.4e-17), nine of them

@@ -116,11 +116,12 @@ def test_unstable_scene_ends_with_divergence_error(tmp_path):
     assert np.isfinite(recorded.velocity_x.values).all()
 
 
-@pytest.mark.parametrize("operator", ["noble", "superposition"])
-def test_partial_saturation_contract_next_to_a_wall_and_inside(operator):
+@pytest.mark.parametrize("operator, with_field", [("noble", False), ("superposition", False), ("noble", True)])
+def test_partial_saturation_contract_next_to_a_wall_and_inside(operator, with_field):
     """On the coupled cells the step stores f* = g - B (g - f) + B Omega^S of what streaming brought (bounce-back
     next to a wall), records the momentum the solid receives, and fields() reports the rho and u of the fluid's
-    collision there; the other cells are what the fluid alone makes of the same state."""
+    collision there (recovered from f*, B, the force and the exchange); the other cells are what the fluid alone
+    makes of the same state. The force: the uniform acceleration, plus a per-cell force field."""
     tau = 0.7
     scene = lattice_scene(10, 8, tau, periodic=(True, False), body_acceleration=(1e-4, 0.0),
                           boundaries=[("bounce_back", {"sides": ["south", "north"]})])
@@ -129,6 +130,10 @@ def test_partial_saturation_contract_next_to_a_wall_and_inside(operator):
     start = 0.02 * rng.random((2, 8, 10))
     coupled.set_equilibrium(1.0, start)
     alone.set_equilibrium(1.0, start)
+    field = rng.normal(scale=1e-4, size=(2, 8, 10)) if with_field else np.zeros((2, 8, 10))
+    if with_field:
+        for fluid in (coupled, alone):
+            fluid.set_force_field(fluid.units.to_si(field, "force_density"))
     cells = np.array([3, 10 * 4 + 5, 10 * 7 + 9])  # south wall row, interior, north wall row
     weight, velocity = np.array([0.4, 1.0, 0.7]), 0.01 * rng.random((2, 3))
     coupled.set_coupled_cells(cells, weight, velocity, operator)
@@ -141,7 +146,7 @@ def test_partial_saturation_contract_next_to_a_wall_and_inside(operator):
         for i in through_the_wall:
             pre[i, k] = before[OPPOSITE[i], cells[k]]
     rho = pre.sum(axis=0)
-    force = np.stack([rho * 1e-4, np.zeros(3)])
+    force = np.stack([rho * 1e-4, np.zeros(3)]) + field.reshape(2, -1)[:, cells]
     want, exchange, rho, u = oracle_solid_term(pre, oracle_collide(pre, tau, force), weight, velocity, operator,
                                                tau, force)
     np.testing.assert_allclose(coupled.f.reshape(9, -1)[:, cells], want, atol=1e-15)
@@ -152,6 +157,14 @@ def test_partial_saturation_contract_next_to_a_wall_and_inside(operator):
     np.testing.assert_allclose(fields["density"].ravel()[cells], rho, rtol=1e-15)
     np.testing.assert_allclose(fields["velocity_x"].ravel()[cells], u[0], atol=1e-16)
     np.testing.assert_allclose(fields["velocity_y"].ravel()[cells], u[1], atol=1e-16)
+
+
+@pytest.mark.parametrize("bad", [-1, 80])
+def test_coupled_cells_outside_the_lattice_are_refused_by_name(bad):
+    """A coupled cell outside the 10 x 8 lattice: one ValueError naming the cell and the range."""
+    fluid = Simulation(lattice_scene(10, 8, 0.7, periodic=(True, True))).fluid
+    with pytest.raises(ValueError, match=rf"coupled cell {bad} lies outside the lattice.*\[0, 80\)"):
+        fluid.set_coupled_cells(np.array([11, bad]), np.ones(2), np.zeros((2, 2)), "noble")
 
 
 def test_fields_are_si_and_consistent_with_units():

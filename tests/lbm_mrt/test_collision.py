@@ -185,7 +185,7 @@ def test_mrt_dense_pass_with_coupled_cells_applies_the_solid_term(operator, vari
     cells = np.array([19, 0, 6, 7])
     n = cells.size
     coupling = streaming.coupling_arrays(rng.uniform(0.1, 1.0, n), rng.uniform(-0.03, 0.03, (2, n)),
-                                         np.zeros((2, n)), np.zeros((3, n)), operator, tau)
+                                         np.zeros((2, n)), operator, tau)
     getattr(kernels, variant)(both[0], both[1], ny, nx, mrt_rates(tau), (0.0, 0.0), field,
                               coupled_rows(cells, ny, nx), coupling)
     out = streaming.cell_view(both[1], ny, nx).reshape(9, -1)

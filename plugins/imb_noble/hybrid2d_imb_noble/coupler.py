@@ -134,7 +134,6 @@ class NobleCoupler:
     _previous: tuple | None = attrs.field(init=False, default=None)
     _scratch: tuple = attrs.field(init=False)
     _map_space: Workspace = attrs.field(init=False, factory=Workspace)
-    _handed_cells: np.ndarray | None = attrs.field(init=False, default=None)
 
     def __attrs_post_init__(self):
         self.units = self.fluid.units
@@ -161,19 +160,15 @@ class NobleCoupler:
                               self._map_space)
 
     def _hand_cells(self) -> None:
-        """Hand the fluid the covered cells of the map with B and the solid velocity of each. The fluid may hold
-        on to the cell array (to compare it with the next one, say), so it gets one that is never written again:
-        a copy when the cells have changed, else the array it got last time."""
+        """Hand the fluid the covered cells of the map with B and the solid velocity of each (the fluid copies the
+        cells: SupportsPartialSaturation)."""
         m = self.cell_map
-        cells = m.cells
-        if self._handed_cells is None or not np.array_equal(self._handed_cells, cells):
-            self._handed_cells = cells.copy()
         space = self._map_space
         cell_weight, cell_velocity = kernels.cell_coupling(
             m.cell_start, m.disc, m.fraction, m.arm, self._disc_velocity, self._disc_spin,
             float(self.fluid.relaxation_time), _WEIGHT_CODES[self.params.weighting],
-            space.array("cell_weight", cells.size), space.array("cell_velocity", (2, cells.size)))
-        self.fluid.set_coupled_cells(self._handed_cells, cell_weight, cell_velocity, self.params.solid_operator)
+            space.array("cell_weight", m.cells.size), space.array("cell_velocity", (2, m.cells.size)))
+        self.fluid.set_coupled_cells(m.cells, cell_weight, cell_velocity, self.params.solid_operator)
 
     # ------------------------------------------------------------------------------------------- phase 1
     def map_particles(self) -> None:

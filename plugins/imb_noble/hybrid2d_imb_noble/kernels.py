@@ -251,37 +251,38 @@ def _write_entry(place, d, eps, arm_x, arm_y, disc, fraction, arm):
 
 
 @njit(cache=True, error_model="numpy")
-def _disc_entries(d, px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells,
-                  cell_start, disc, fraction, arm):
-    """The entries of disc d, from ``disc_start[d]`` on: one per box cell with eps > 0, row by row, with its flat
-    cell (wrapped on periodic axes), and ``cell_start`` as if no cell were shared (entry e covers cell e). The
-    number of covered cells of box row j goes to ``row_covered[row_offset[d] + j]``."""
+def _disc_entries(d, px, py, box, offsets, disc_start, row_offset, box_fraction, row_first, row_covered, cell_start,
+                  disc, fraction, arm):
+    """The entries of disc d, from ``disc_start[d]`` on: one per box cell with eps > 0, row by row, and
+    ``cell_start`` as if no cell were shared (entry e covers cell e). Box row j's covered cells are an interval (a
+    disc is convex): box columns ``row_first[k]`` to ``row_first[k] + row_covered[k] - 1``, k = row_offset[d] + j.
+    Their flat cells are left to :func:`_list_cells`."""
     ix0, iy0, width, height = box[d, 0], box[d, 1], box[d, 2], box[d, 3]
     e = offsets[d]
     place = disc_start[d]
     for j in range(height):
-        row = ((iy0 + j) % ny) * nx
-        wx = ix0 % nx
-        row_first = place
+        row_place = place
+        first = 0
         for i in range(width):
             if box_fraction[e] > 0.0:
-                cells[place] = row + wx
+                if place == row_place:
+                    first = i
                 cell_start[place + 1] = place + 1
                 _write_entry(place, d, box_fraction[e], ix0 + i + 0.5 - px[d], iy0 + j + 0.5 - py[d], disc,
                              fraction, arm)
                 place += 1
             e += 1
-            wx = wx + 1 if wx + 1 < nx else 0
-        row_covered[row_offset[d] + j] = place - row_first
+        row_first[row_offset[d] + j] = first
+        row_covered[row_offset[d] + j] = place - row_place
 
 
 @threaded(error_model="numpy")
-def _entries(px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells, cell_start,
-             disc, fraction, arm):
+def _entries(px, py, box, offsets, disc_start, row_offset, box_fraction, row_first, row_covered, cell_start, disc,
+             fraction, arm):
     """:func:`_disc_entries` of every disc, in parallel over discs (``.serial``: on one thread)."""
     cell_start[0] = 0
     for d in prange(px.shape[0]):
-        _disc_entries(d, px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells,
+        _disc_entries(d, px, py, box, offsets, disc_start, row_offset, box_fraction, row_first, row_covered,
                       cell_start, disc, fraction, arm)
 
 
@@ -300,27 +301,40 @@ def _mark_span(seen, low, high):
 
 
 @njit(cache=True, error_model="numpy", **NO_REFERENCE_COUNTS)
-def _any_shared(box, disc_start, row_offset, row_covered, cells, nx, seen):
-    """Whether two discs' entries (:func:`_disc_entries`) cover the same cell, through ``seen``: a zeroed bit set
-    of the lattice (uint64 words, 1/64 of the lattice: it stays in the cache), left zeroed. A disc's covered cells
-    in one row of its box are an interval (a disc is convex), wrapped at most once at a periodic side: it is
-    marked a word at a time (0.16-0.18 ms for 100,000 cells; bit by bit, cell by cell, 0.49 ms)."""
+def _list_cells(box, disc_start, row_offset, row_first, row_covered, nx, ny, cells, seen):
+    """The flat cell of every entry of :func:`_disc_entries` into ``cells`` (wrapped on periodic axes), and
+    whether two discs cover the same cell, through ``seen``: a zeroed bit set of the lattice (uint64 words, 1/64 of
+    the lattice: it stays in the cache), left zeroed. Each box row's interval of covered cells, wrapped at most once
+    at a periodic side, is marked a word at a time (0.16-0.18 ms for 100,000 cells; bit by bit, cell by cell,
+    0.49 ms).
+
+    Serial, on the thread that then hands the cells to the fluid, which reads them serially too: written by the
+    parallel entries, the next step's entries had to take the cells' cache lines back from the other core, and
+    took 0.85 instead of 0.39 ms for 100,000 cells."""
     shared = False
     for clear in range(2):
         for d in range(box.shape[0]):
+            wrapped_x0 = box[d, 0] % nx  # one modulo per disc: per box row they cost 0.35 of 0.5 ms
+            y = box[d, 1] % ny
             place = disc_start[d]
-            for j in range(box[d, 3]):
-                count = row_covered[row_offset[d] + j]
+            for k in range(row_offset[d], row_offset[d + 1]):
+                row = y * nx
+                y = y + 1 if y + 1 < ny else 0
+                count = row_covered[k]
                 if count == 0:
                     continue
-                low = cells[place]
-                high = cells[place + count - 1] + 1
-                place += count
-                spans = ((low, high, 0, 0) if high > low else
-                         (low, low - low % nx + nx, high - 1 - (high - 1) % nx, high))  # wrapped: two pieces
+                start = wrapped_x0 + row_first[k]
+                start = start - nx if start >= nx else start
+                beyond = start + count - nx  # cells wrapped to the start of the row
+                spans = ((row + start, row + start + count, 0, 0) if beyond <= 0 else
+                         (row + start, row + nx, row, row + beyond))
                 for piece in range(2):
                     a, b = spans[2 * piece], spans[2 * piece + 1]
                     if b > a:
+                        if not clear:
+                            for cell in range(a, b):
+                                cells[place] = cell
+                                place += 1
                         if clear:
                             for word in range(a >> 6, ((b - 1) >> 6) + 1):
                                 seen[word] = 0
@@ -343,17 +357,19 @@ def group_by_cell(px, py, box, offsets, disc_start, nx, ny, box_fraction, seen, 
     left as they were found; ``rank`` a scratch array. Returns the number of cells and of entries.
 
     The entries are written disc by disc, in parallel over discs from PARALLEL_THRESHOLD box cells: that is the
-    grouped order when no two discs share a cell (one entry per cell). A serial pass over the bit set then finds
-    out whether some cell is shared; only then does :func:`_group_shared` group the entries by cell.
+    grouped order when no two discs share a cell (one entry per cell). A serial pass then lists their cells and
+    finds out through the bit set whether some cell is shared; only then does :func:`_group_shared` group the
+    entries by cell.
     """
     row_offset = np.zeros(box.shape[0] + 1, dtype=np.int64)
     np.cumsum(box[:, 3], out=row_offset[1:])
+    row_first = np.empty(row_offset[-1], dtype=np.int64)
     row_covered = np.empty(row_offset[-1], dtype=np.int64)
     kernel = _entries if offsets[-1] >= PARALLEL_THRESHOLD else _entries.serial
-    kernel(px, py, box, offsets, disc_start, row_offset, nx, ny, box_fraction, row_covered, cells, cell_start, disc,
+    kernel(px, py, box, offsets, disc_start, row_offset, box_fraction, row_first, row_covered, cell_start, disc,
            fraction, arm)
     kept = int(disc_start[-1])
-    if not _any_shared(box, disc_start, row_offset, row_covered, cells, nx, seen):
+    if not _list_cells(box, disc_start, row_offset, row_first, row_covered, nx, ny, cells, seen):
         return kept, kept
     return _group_shared(px, py, box, offsets, box_fraction, slot, rank, kept, cells, cell_start, disc, fraction,
                          arm)

@@ -305,13 +305,13 @@ class LatticeFluid:
         """SI fields (ny, nx): density [kg/m^3], pressure p - p0 = cs^2 (rho - rho0) [Pa], velocity_x/_y [m/s],
         vorticity dv/dx - du/dy [1/s], solid (0/1). Coupled cells show the rho and u that the fluid's own collision
         used at the last step (the half-force-corrected u of the pre-collision populations: the solid term changes
-        the populations that leave the cell, not the fluid's velocity there)."""
+        the populations that leave the cell, not the fluid's velocity there), recovered from what the step kept
+        (:meth:`_coupled_velocity`)."""
         rho, ux, uy = self.lattice_moments()
         if len(self._coupled_cells):
-            moments = self._coupling[3]
-            rho.ravel()[self._coupled_cells] = moments[0]
-            ux.ravel()[self._coupled_cells] = moments[1]
-            uy.ravel()[self._coupled_cells] = moments[2]
+            cells = self._coupled_cells
+            ux.ravel()[cells], uy.ravel()[cells] = self._coupled_velocity(rho.ravel()[cells], ux.ravel()[cells],
+                                                                         uy.ravel()[cells])
         scale = self.units.scale("velocity")
         vx, vy = ux * scale, uy * scale
         dx = self.units.dx
@@ -320,6 +320,17 @@ class LatticeFluid:
                 "velocity_x": vx, "velocity_y": vy,
                 "vorticity": np.gradient(vy, dx, axis=1) - np.gradient(vx, dx, axis=0),
                 "solid": self.solid.astype(np.int8)}
+
+    def _coupled_velocity(self, rho, ux, uy) -> tuple[np.ndarray, np.ndarray]:
+        """u of the fluid's collision on the coupled cells, from rho and u = (sum f* c - F/2) / rho of their
+        post-collision populations (:meth:`lattice_moments`). There f* = (1 - B) g + B f + B Omega^S, with
+        sum g c = J + F (the collision's contract), sum f c = J and -B sum Omega^S c = X, the exchange the step
+        recorded; so sum f* c = J + (1 - B) F - X, and u = (J + F/2) / rho is the u given plus (X + B F) / rho.
+        (Recovered rather than stored by the step: the stores cost 0.3 of its 11.5 ms with 1,000 discs.)"""
+        weight, _, exchange = self._coupling[:3]
+        force = self._force(rho, np.unravel_index(self._coupled_cells, self.shape))
+        fx, fy = (0.0, 0.0) if force is None else force
+        return ux + (exchange[0] + weight * fx) / rho, uy + (exchange[1] + weight * fy) / rho
 
     def total_mass(self) -> float:
         """Mass of the fluid per unit depth [kg/m] (solid cells excluded)."""
@@ -373,16 +384,12 @@ class LatticeFluid:
         if weight.shape != (m,) or solid_velocity.shape != (2, m):
             raise ValueError(f"{m} coupled cells need B of shape ({m},) and a solid velocity of shape (2, {m}), not "
                              f"{weight.shape} and {solid_velocity.shape}")
-        exchange, moments = self._exchange_arrays(m)
-        self._coupling = streaming.coupling_arrays(weight, solid_velocity, exchange, moments, operator, self.tau)
+        exchange = self._kept("_exchange_store", 2 * m, np.float64).reshape(2, m)
+        self._coupling = streaming.coupling_arrays(weight, solid_velocity, exchange, operator, self.tau)
 
     def _index_coupled_cells(self, cells) -> None:
         """Split new coupled cells into those of the sparse pass (slot per boundary cell) and the interior ones
         (by row, for the dense pass)."""
-        if cells.size and (cells.min() < 0 or cells.max() >= self.solid.size):
-            raise ValueError(f"coupled cells must lie in [0, {self.solid.size})")
-        if cells.size and len(self._solid_cells) and self.solid.ravel()[cells].any():
-            raise ValueError("coupled cells must not be inside a fixed obstacle")
         ny, nx = self.shape
         m = cells.size
         store = self._kept("_coupled_index_store", 5 * m + ny + 1 + len(self._cells), np.int64)
@@ -391,6 +398,12 @@ class LatticeFluid:
         row_start = store[5 * m + len(self._cells):]
         runs = streaming.index_coupled_cells(cells, self._static_index, nx, ny, boundary_slot, row_start, run_x,
                                              run_length, run_slot, run_row)
+        if runs < 0:
+            bad = int(cells[(cells < 0) | (cells >= self.solid.size)][0])
+            raise ValueError(f"coupled cell {bad} lies outside the lattice: flat cells y * nx + x lie in "
+                             f"[0, {self.solid.size})")
+        if cells.size and len(self._solid_cells) and self.solid.ravel()[cells].any():
+            raise ValueError("coupled cells must not be inside a fixed obstacle")
         on_zou_he = np.flatnonzero((boundary_slot >= 0) & (self._table[3] != 0))
         if on_zou_he.size:
             y, x = divmod(int(self._cells[on_zou_he[0]]), nx)
@@ -412,10 +425,6 @@ class LatticeFluid:
             setattr(self, name, store)
         return store[:size]
 
-    def _exchange_arrays(self, m: int) -> tuple:
-        """(exchange (2, m), rho/ux/uy (3, m)) that the step writes, float64 views of kept storage."""
-        store = self._kept("_exchange_store", 5 * m, np.float64)
-        return store[:2 * m].reshape(2, m), store[2 * m:].reshape(3, m)
 
     def coupled_exchange(self) -> np.ndarray:
         """After ``step()``: the momentum each coupled cell gave the solid, -B sum_i Omega^S_i c_i (2, n), lattice

@@ -47,7 +47,7 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from hybrid2d_core.numba_setup import NO_REFERENCE_COUNTS, configure
+from hybrid2d_core.numba_setup import EXACT_ROUNDING, FUSED_MULTIPLY_ADD, NO_REFERENCE_COUNTS, configure
 
 numba = configure()
 njit = numba.njit
@@ -189,11 +189,13 @@ def row_views(src, dst, y, ny, nx):
     return s, d
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", **EXACT_ROUNDING)
 def stream_collide_row(src, dst, y, ny, nx, rates, accel, field):
     """Pull-stream and collide row y of (9, P) buffers, periodic on both axes (boundary cells are redone by
     :func:`boundary_pass`). Each population is read through a view of the row it comes from, so that in the
-    interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x."""
+    interior of the row the offsets are plain and the loop vectorises; only the two end cells wrap in x.
+    Rounded exactly (EXACT_ROUNDING) also when :func:`stream_collide_coupled_row`, with fused multiply-adds,
+    compiles it: the fluid's cells of a coupled row are those of the dense pass, bit for bit."""
     s, d = row_views(src, dst, y, ny, nx)
     for x in range(1, nx - 1):
         _pull_collide(s, d, x, x - 1, x + 1, rates, accel, field, y)
@@ -350,10 +352,10 @@ SOLID_OPERATORS = {"noble": 0, "superposition": 1}
 OPERATOR_NOBLE = SOLID_OPERATORS["noble"]
 
 
-def coupling_arrays(weight, solid_velocity, exchange, moments, operator: str, tau: float) -> tuple:
-    """The ``coupling`` tuple the kernels read: (B (n,), solid velocity (2, n), exchange (2, n) and rho, ux, uy
-    (3, n) written by the step, the operator's code, 1 - 1/tau), float64 arrays, lattice units."""
-    return (weight, solid_velocity, exchange, moments, np.int64(SOLID_OPERATORS[operator]), 1.0 - 1.0 / tau)
+def coupling_arrays(weight, solid_velocity, exchange, operator: str, tau: float) -> tuple:
+    """The ``coupling`` tuple the kernels read: (B (n,), solid velocity (2, n), exchange (2, n) written by the
+    step, the operator's code, 1 - 1/tau), float64 arrays, lattice units."""
+    return (weight, solid_velocity, exchange, np.int64(SOLID_OPERATORS[operator]), 1.0 - 1.0 / tau)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -412,7 +414,7 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, noble, keep):
 
 
 @njit(error_model="numpy", inline="always")
-def _store_solid(f, g, rho, ux, uy, dst, column, slot, weight, velocity, exchange, moments, noble, keep):
+def _store_solid(f, g, rho, ux, uy, dst, column, slot, weight, velocity, exchange, noble, keep):
     """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked: f* stored in column ``column``
     of the (9, P) buffer ``dst``."""
     out, mx, my = solid_collision((f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]), g, rho, ux, uy,
@@ -428,25 +430,21 @@ def _store_solid(f, g, rho, ux, uy, dst, column, slot, weight, velocity, exchang
     dst[8, column] = out[8]
     exchange[0, slot] = mx
     exchange[1, slot] = my
-    moments[0, slot] = rho
-    moments[1, slot] = ux
-    moments[2, slot] = uy
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", **FUSED_MULTIPLY_ADD)
 def store_partially_saturated(f, g, rho, ux, uy, dst, cell, slot, coupling):
     """Store :func:`solid_collision` of a cell in column ``cell`` of ``dst``, with B and the solid velocity of
     entry ``slot`` of ``coupling`` (:func:`coupling_arrays`); record in that entry the momentum the solid
-    receives and rho, ux, uy. A call per cell (the sparse pass): numba 0.68 lost the stores into the arrays of
+    receives. A call per cell (the sparse pass): numba 0.68 lost the stores into the arrays of
     ``coupling`` when the tuple was unpacked in a function inlined at the IR level."""
-    weight, velocity, exchange, moments, operator, keep = coupling
-    _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, moments, operator == OPERATOR_NOBLE,
-                 keep)
+    weight, velocity, exchange, operator, keep = coupling
+    _store_solid(f, g, rho, ux, uy, dst, cell, slot, weight, velocity, exchange, operator == OPERATOR_NOBLE, keep)
 
 
 @njit(error_model="numpy", inline="always")
 def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel, field, weight, velocity, exchange,
-                           moments, noble, keep):
+                           noble, keep):
     """Coupled cell x of row y, away from any boundary, just after the dense pass over its row: f pulled again
     from the (9, P) buffer ``src`` (row offsets ``row``, ``south``, ``north`` and the wrapped neighbours w, e of
     :func:`_pull_collide`), the fluid's collision g read back from ``dst`` (both still in the cache), rho and the
@@ -466,10 +464,10 @@ def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel,
         forcing = cell_forcing(accel, field, y, x)
         jx += 0.5 * (rho * forcing[0] + forcing[2])
         jy += 0.5 * (rho * forcing[1] + forcing[3])
-    _store_solid(f, g, rho, jx / rho, jy / rho, dst, column, slot, weight, velocity, exchange, moments, noble, keep)
+    _store_solid(f, g, rho, jx / rho, jy / rho, dst, column, slot, weight, velocity, exchange, noble, keep)
 
 
-@njit(error_model="numpy")
+@njit(error_model="numpy", **FUSED_MULTIPLY_ADD)
 def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled_rows, coupling):
     """:func:`stream_collide_row` of row y, then :func:`_saturate_coupled_cell` for the coupled interior cells of
     that row, run by run: ``coupled_rows`` = (row_start (ny + 1,), run_x, run_length, run_slot) from
@@ -480,9 +478,17 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
     1024^2, one thread.) The cells are inlined, with the arrays passed one by one: a function call per cell with the
     arrays as arguments cost ~150 ns (reference counts of each array)."""
     stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
+    weight, velocity, exchange, operator, keep = coupling
+    if operator == OPERATOR_NOBLE:  # the operator a constant in each copy of the loop: no branch in the cells
+        _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, True, keep)
+    else:
+        _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, False, keep)
+
+
+@njit(error_model="numpy", inline="always")
+def _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, noble, keep):
+    """The loop of :func:`stream_collide_coupled_row` over the coupled runs of row y."""
     row_start, run_x, run_length, run_slot = coupled_rows
-    weight, velocity, exchange, moments, operator, keep = coupling
-    noble = operator == OPERATOR_NOBLE
     row = y * nx
     south = (y - 1 if y > 0 else ny - 1) * nx
     north = (y + 1 if y < ny - 1 else 0) * nx
@@ -494,14 +500,14 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
         hi = stop if stop < nx else nx - 1
         if lo == 0:
             _saturate_coupled_cell(src, dst, row, south, north, 0, nx - 1, 1 % nx, y, shift, accel, field, weight,
-                                   velocity, exchange, moments, noble, keep)
+                                   velocity, exchange, noble, keep)
             lo = 1
         for x in range(lo, hi):
             _saturate_coupled_cell(src, dst, row, south, north, x, x - 1, x + 1, y, x + shift, accel, field, weight,
-                                   velocity, exchange, moments, noble, keep)
+                                   velocity, exchange, noble, keep)
         if stop == nx and nx > 1:
             _saturate_coupled_cell(src, dst, row, south, north, nx - 1, nx - 2, 0, y, nx - 1 + shift, accel, field,
-                                   weight, velocity, exchange, moments, noble, keep)
+                                   weight, velocity, exchange, noble, keep)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -526,7 +532,8 @@ def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start,
     k, k + 1, ... whose cells are consecutive in one row (a disc's cells in one row of its box, as the coupler
     lists them): run r starts at column ``run_x[r]`` with slot ``run_slot[r]`` and holds ``run_length[r]`` cells;
     the runs of row y are ``row_start[y]:row_start[y + 1]`` (``row_start`` (ny + 1,)). ``run_row`` is scratch.
-    Every run array needs room for one run per cell. Returns the number of runs."""
+    Every run array needs room for one run per cell. Returns the number of runs, or -1 (the arrays then hold
+    nothing useful) if a cell lies outside the lattice."""
     boundary_slot[:] = -1
     row_start[:] = 0
     inverse_nx = 1.0 / nx
@@ -536,6 +543,8 @@ def index_coupled_cells(cells, boundary_index, nx, ny, boundary_slot, row_start,
     length = 0  # of the open run, run runs - 1, kept in a register (0.46 -> 0.41 ms for 100,000 cells)
     for k in range(cells.shape[0]):
         cell = cells[k]
+        if cell < 0 or cell >= nx * ny:  # here rather than by numpy: 0.07 ms for 100,000 cells
+            return -1
         listed = boundary_index[cell] if boundary_slot.shape[0] else -1  # the lattice-sized lookup if needed
         if listed >= 0:
             boundary_slot[listed] = k
