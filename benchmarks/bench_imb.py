@@ -1,6 +1,6 @@
 """Speed of the imb_noble coupling: coupled MLUPS relative to the same lattice without particles, in one run.
 
-    python benchmarks/bench_imb.py [--size 1024] [--steps 40] [--quick] [--pieces] [--cpu]
+    python benchmarks/bench_imb.py [--size 1024] [--steps 40] [--repeat 3] [--quick] [--pieces] [--cpu]
     python benchmarks/bench_imb.py --scenes
 
 Cases (periodic lattice, water, tau = 0.8, discs of d = 10 cells, free, no gravity, one DEM substep per step):
@@ -8,6 +8,9 @@ fluid alone; 1 disc; 1,000 discs (about 8 % of the area at 1024^2). Then the cos
 (map + exchange + DEM) for the same 100 discs on two lattice sizes, to show that it grows with the covered cells,
 not with the lattice. Each figure is the median over repeats of the wall time per step of that phase. The run's
 start time (UTC) and the load average before and after it are printed, to say whether the machine was quiet.
+``--repeat N`` times the fluid alone and each coupled case in N fresh simulations, alternately, and prints the
+ratio of each pair and their median: the same code ran up to 10 % faster or slower from one simulation to the
+next (its arrays' memory, not the load of the machine), so one pair alone can mislead.
 ``--pieces`` adds the 1,000-disc case split into the calls of the coupler and of the fluid, each repeated alone.
 ``--scenes`` instead times whole steps of three small coupled scenes of the validation cases (hybrid2d_imb_noble.cases:
 the dragged disc, the settling disc at d = 20, the Turek channel with a fixed disc at d = 20), where the
@@ -117,7 +120,8 @@ def pieces(sim: Simulation, repeats: int) -> list[tuple[str, str, float]]:
                                             coupler._scratch, space)),
         ("cell_coupling (B, solid velocity)", "imb_noble",
          lambda: imb_kernels.cell_coupling(m.cell_start, m.disc, m.fraction, m.arm, coupler._disc_velocity,
-                                           coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, *maps[1][1:])),
+                                           coupler._disc_spin, tau, imb_kernels.WEIGHT_NOBLE, *maps[1][1:],
+                                           m.disc_start)),
         ("fluid.set_coupled_cells (new cells)", "lbm_bgk", hand_the_other_cells),
         ("fluid.step with the coupled cells", "lbm_bgk", fluid.step),
         ("load_per_disc", "imb_noble",
@@ -154,6 +158,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--size", type=int, default=1024)
     parser.add_argument("--steps", type=int, default=40)
+    parser.add_argument("--repeat", type=int, default=3, help="fresh simulations per case (median of the ratios)")
     parser.add_argument("--quick", action="store_true", help="256^2, 10 steps (a smoke run)")
     parser.add_argument("--pieces", action="store_true", help="also time each call of the 1,000-disc step alone")
     parser.add_argument("--cpu", action="store_true", help="one thread, timed by its CPU time (a loaded machine)")
@@ -176,18 +181,23 @@ def main() -> None:
             print(f"  {name:<36} {seconds * 1e6:8.1f} us/step")
         print(f"load average at the end {_load()}")
         return
-    print(f"lattice {size} x {size}, {steps} steps per case, {timing}")
-    base = phase_times(Simulation(scene(size, 0)), steps)["fluid"]
-    print(f"fluid alone: {base * 1e3:8.2f} ms/step  {cells / base / 1e6:7.1f} MLUPS")
-    print(f"{'discs':>6} {'covered':>8} {'map':>8} {'fluid':>8} {'exchange':>9} {'DEM':>8} {'total':>8} "
-          f"{'MLUPS':>7} {'vs fluid':>8}")
+    print(f"lattice {size} x {size}, {steps} steps per case, {args.repeat} fresh simulations per case, {timing}")
+    print(f"{'discs':>6} {'covered':>8} {'alone':>8} {'map':>8} {'fluid':>8} {'exchange':>9} {'DEM':>8} "
+          f"{'total':>8} {'MLUPS':>7} {'vs fluid':>8}")
     for count in (1, 1000 if size >= 512 else 100):
-        sim = Simulation(scene(size, count))
-        t = phase_times(sim, steps)
-        total = sum(t.values())
-        covered = sim.coupler.cell_map.cells.size
-        print(f"{count:>6} {covered:>8} {t['map'] * 1e3:8.2f} {t['fluid'] * 1e3:8.2f} {t['exchange'] * 1e3:9.2f} "
-              f"{t['particles'] * 1e3:8.2f} {total * 1e3:8.2f} {cells / total / 1e6:7.1f} {base / total:8.0%}")
+        ratios = []
+        for _ in range(args.repeat):
+            base = phase_times(Simulation(scene(size, 0)), steps)["fluid"]
+            sim = Simulation(scene(size, count))
+            t = phase_times(sim, steps)
+            total = sum(t.values())
+            ratios.append(base / total)
+            print(f"{count:>6} {sim.coupler.cell_map.cells.size:>8} {base * 1e3:8.2f} {t['map'] * 1e3:8.2f} "
+                  f"{t['fluid'] * 1e3:8.2f} {t['exchange'] * 1e3:9.2f} {t['particles'] * 1e3:8.2f} "
+                  f"{total * 1e3:8.2f} {cells / total / 1e6:7.1f} {base / total:8.0%}")
+            del sim
+        print(f"{count:>6} discs: median of the {len(ratios)} ratios {statistics.median(ratios):.0%} "
+              f"(from {min(ratios):.0%} to {max(ratios):.0%})")
     print("coupling cost (map + exchange + DEM) of the same 100 discs on two lattices:")
     for side in (size // 2, size):
         sim = Simulation(scene(side, 100))

@@ -283,3 +283,25 @@ def test_load_per_disc_without_shared_cells_sums_each_disc_alike(variant, monkey
     for g, w in zip(got, want):
         np.testing.assert_array_equal(g, w)
     assert np.all(got[0][1] == 0) and got[1][1] == 0
+
+
+@pytest.mark.parametrize("variant", ["serial", "parallel"])
+def test_cell_coupling_without_shared_cells_by_disc_is_the_same(variant, monkeypatch):
+    """With one entry per cell and each disc's entries together (``disc_start``), B and the solid velocity are
+    computed disc by disc, in parallel when many: bit for bit what the cell by cell kernel gives."""
+    rng = np.random.default_rng(12)
+    if variant == "parallel":
+        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
+    disc = np.repeat(np.arange(4), [7, 0, 12, 5])
+    n = disc.size
+    disc_start = np.array([0, 7, 7, 19, 24])
+    fraction, arm = rng.uniform(0.05, 1.0, n), rng.uniform(-4, 4, (n, 2))
+    velocity, spin = rng.uniform(-0.03, 0.03, (4, 2)), rng.uniform(-0.01, 0.01, 4)
+    cell_start = np.arange(n + 1)
+    outputs = [(np.full(n, np.nan), np.full((2, n), np.nan)) for _ in range(2)]
+    got = kernels.cell_coupling(cell_start, disc, fraction, arm, velocity, spin, 0.7, kernels.WEIGHT_NOBLE,
+                                *outputs[0], disc_start)
+    want = kernels.cell_coupling(cell_start, disc, fraction, arm, velocity, spin, 0.7, kernels.WEIGHT_NOBLE,
+                                 *outputs[1])
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)

@@ -167,7 +167,7 @@ class NobleCoupler:
         cell_weight, cell_velocity = kernels.cell_coupling(
             m.cell_start, m.disc, m.fraction, m.arm, self._disc_velocity, self._disc_spin,
             float(self.fluid.relaxation_time), _WEIGHT_CODES[self.params.weighting],
-            space.array("cell_weight", m.cells.size), space.array("cell_velocity", (2, m.cells.size)))
+            space.array("cell_weight", m.cells.size), space.array("cell_velocity", (2, m.cells.size)), m.disc_start)
         self.fluid.set_coupled_cells(m.cells, cell_weight, cell_velocity, self.params.solid_operator)
 
     # ------------------------------------------------------------------------------------------- phase 1

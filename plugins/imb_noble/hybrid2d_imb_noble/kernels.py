@@ -431,22 +431,32 @@ def _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_ve
     """B and the solid velocity of covered cell k (see :func:`cell_coupling`)."""
     first = cell_start[k]
     d = entry_disc[first]
+    if cell_start[k + 1] - first == 1:
+        _single_disc_cell(k, first, d, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                          cell_weight, cell_velocity)
+        return
     vx = disc_velocity[d, 0] - disc_spin[d] * entry_arm[first, 1]
     vy = disc_velocity[d, 1] + disc_spin[d] * entry_arm[first, 0]
     eps = 0.0 + entry_fraction[first]
-    if cell_start[k + 1] - first > 1:  # shared: the fraction-weighted mean velocity of its discs
-        sx = entry_fraction[first] * vx
-        sy = entry_fraction[first] * vy
-        for e in range(first + 1, cell_start[k + 1]):
-            d = entry_disc[e]
-            eps += entry_fraction[e]
-            sx += entry_fraction[e] * (disc_velocity[d, 0] - disc_spin[d] * entry_arm[e, 1])
-            sy += entry_fraction[e] * (disc_velocity[d, 1] + disc_spin[d] * entry_arm[e, 0])
-        vx = sx / eps
-        vy = sy / eps
+    sx = entry_fraction[first] * vx  # shared: the fraction-weighted mean velocity of its discs
+    sy = entry_fraction[first] * vy
+    for e in range(first + 1, cell_start[k + 1]):
+        d = entry_disc[e]
+        eps += entry_fraction[e]
+        sx += entry_fraction[e] * (disc_velocity[d, 0] - disc_spin[d] * entry_arm[e, 1])
+        sy += entry_fraction[e] * (disc_velocity[d, 1] + disc_spin[d] * entry_arm[e, 0])
     cell_weight[k] = weight(min(1.0, eps), tau, weighting)
-    cell_velocity[0, k] = vx
-    cell_velocity[1, k] = vy
+    cell_velocity[0, k] = sx / eps
+    cell_velocity[1, k] = sy / eps
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _single_disc_cell(k, e, d, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting, cell_weight,
+                      cell_velocity):
+    """B and the solid velocity of covered cell k, whose only entry is entry e, of disc d."""
+    cell_weight[k] = weight(min(1.0, entry_fraction[e]), tau, weighting)
+    cell_velocity[0, k] = disc_velocity[d, 0] - disc_spin[d] * entry_arm[e, 1]
+    cell_velocity[1, k] = disc_velocity[d, 1] + disc_spin[d] * entry_arm[e, 0]
 
 
 @threaded(error_model="numpy", serial=NO_REFERENCE_COUNTS)
@@ -457,6 +467,17 @@ def _cell_coupling_all(cell_start, entry_disc, entry_fraction, entry_arm, disc_v
     for k in prange(cell_weight.shape[0]):
         _cell_coupling(k, cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau,
                        weighting, cell_weight, cell_velocity)
+
+
+@threaded(error_model="numpy")
+def _cell_coupling_by_disc(disc_start, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                           cell_weight, cell_velocity):
+    """:func:`cell_coupling` of a map without shared cells (entry k is cell k), in parallel over discs
+    (``.serial``: on one thread)."""
+    for d in prange(disc_start.shape[0] - 1):
+        for k in range(disc_start[d], disc_start[d + 1]):
+            _single_disc_cell(k, k, d, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+                              cell_weight, cell_velocity)
 
 
 def box_fractions(px, py, radius, box, offsets, method, subcells, fraction, disc_start):
@@ -471,15 +492,23 @@ def box_fractions(px, py, radius, box, offsets, method, subcells, fraction, disc
 
 
 def cell_coupling(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
-                  cell_weight, cell_velocity):
+                  cell_weight, cell_velocity, disc_start=None):
     """What the fluid needs per covered cell for the solid term (SupportsPartialSaturation): into ``cell_weight``
     (n,) B = B(min(1, sum_s eps_s), tau) of the cell's summed fraction, capped at 1, and into ``cell_velocity``
     (2, n) the solid velocity v_s = v + omega x (x_cell - x_c) of its disc, or for a cell shared by several discs
     their fraction-weighted mean sum_s eps_s v_s / sum_s eps_s. Every entry has eps > 0 (as :func:`group_by_cell`
-    leaves them). Parallel over cells from PARALLEL_THRESHOLD cells."""
-    kernel = _cell_coupling_all if cell_weight.shape[0] >= PARALLEL_THRESHOLD else _cell_coupling_all.serial
-    kernel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting, cell_weight,
-           cell_velocity)
+    leaves them). Parallel from PARALLEL_THRESHOLD cells: over cells, or, with ``disc_start`` (a map without
+    shared cells, as in :func:`load_per_disc`), over discs, with the threads that wrote the discs' entries
+    (0.33 -> 0.18-0.19 ms for 100,000 cells within the step)."""
+    parallel = cell_weight.shape[0] >= PARALLEL_THRESHOLD
+    if disc_start is None:
+        kernel = _cell_coupling_all if parallel else _cell_coupling_all.serial
+        kernel(cell_start, entry_disc, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting,
+               cell_weight, cell_velocity)
+    else:
+        kernel = _cell_coupling_by_disc if parallel else _cell_coupling_by_disc.serial
+        kernel(disc_start, entry_fraction, entry_arm, disc_velocity, disc_spin, tau, weighting, cell_weight,
+               cell_velocity)
     return cell_weight, cell_velocity
 
 
