@@ -266,18 +266,23 @@ def test_load_per_disc_shares_each_cell_by_fraction():
     assert np.all(got_f[3] == 0) and got_t[3] == 0
 
 
+def unshared_map(variant, monkeypatch):
+    """(disc, cell_start, disc_start) of a map without shared cells: one entry per cell, the entries of 4 discs
+    (7, 0, 12 and 5 cells) together; with ``variant`` "parallel" the kernels run in parallel however small."""
+    if variant == "parallel":
+        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
+    disc = np.repeat(np.arange(4), [7, 0, 12, 5])
+    return disc, np.arange(disc.size + 1), np.array([0, 7, 7, 19, 24])
+
+
 @pytest.mark.parametrize("variant", ["serial", "parallel"])
 def test_load_per_disc_without_shared_cells_sums_each_disc_alike(variant, monkeypatch):
     """With one entry per cell and each disc's entries together (``disc_start``), the discs are summed on their
     own, in parallel when many: the same sums in the same order as cell by cell, so bit for bit equal."""
     rng = np.random.default_rng(11)
-    if variant == "parallel":
-        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
-    disc = np.repeat(np.arange(4), [7, 0, 12, 5])
+    disc, cell_start, disc_start = unshared_map(variant, monkeypatch)
     n = disc.size
-    disc_start = np.array([0, 7, 7, 19, 24])
     arm, exchange = rng.uniform(-4, 4, (n, 2)), rng.normal(size=(2, n))
-    cell_start = np.arange(n + 1)
     got = kernels.load_per_disc(cell_start, disc, np.ones(n), arm, exchange, 4, disc_start)
     want = kernels.load_per_disc(cell_start, disc, np.ones(n), arm, exchange, 4)
     for g, w in zip(got, want):
@@ -290,14 +295,10 @@ def test_cell_coupling_without_shared_cells_by_disc_is_the_same(variant, monkeyp
     """With one entry per cell and each disc's entries together (``disc_start``), B and the solid velocity are
     computed disc by disc, in parallel when many: bit for bit what the cell by cell kernel gives."""
     rng = np.random.default_rng(12)
-    if variant == "parallel":
-        monkeypatch.setattr(kernels, "PARALLEL_THRESHOLD", 0)
-    disc = np.repeat(np.arange(4), [7, 0, 12, 5])
+    disc, cell_start, disc_start = unshared_map(variant, monkeypatch)
     n = disc.size
-    disc_start = np.array([0, 7, 7, 19, 24])
     fraction, arm = rng.uniform(0.05, 1.0, n), rng.uniform(-4, 4, (n, 2))
     velocity, spin = rng.uniform(-0.03, 0.03, (4, 2)), rng.uniform(-0.01, 0.01, 4)
-    cell_start = np.arange(n + 1)
     outputs = [(np.full(n, np.nan), np.full((2, n), np.nan)) for _ in range(2)]
     got = kernels.cell_coupling(cell_start, disc, fraction, arm, velocity, spin, 0.7, kernels.WEIGHT_NOBLE,
                                 *outputs[0], disc_start)

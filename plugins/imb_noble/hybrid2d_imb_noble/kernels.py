@@ -305,8 +305,8 @@ def _list_cells(box, disc_start, row_offset, row_first, row_covered, nx, ny, cel
     """The flat cell of every entry of :func:`_disc_entries` into ``cells`` (wrapped on periodic axes), and
     whether two discs cover the same cell, through ``seen``: a zeroed bit set of the lattice (uint64 words, 1/64 of
     the lattice: it stays in the cache), left zeroed. Each box row's interval of covered cells, wrapped at most once
-    at a periodic side, is marked a word at a time (0.16-0.18 ms for 100,000 cells; bit by bit, cell by cell,
-    0.49 ms).
+    at a periodic side, is marked a word at a time (0.16-0.18 ms of the 0.40 ms for 100,000 cells; bit by bit,
+    cell by cell, 0.49 ms).
 
     Serial, on the thread that then hands the cells to the fluid, which reads them serially too: written by the
     parallel entries, the next step's entries had to take the cells' cache lines back from the other core, and
@@ -314,7 +314,7 @@ def _list_cells(box, disc_start, row_offset, row_first, row_covered, nx, ny, cel
     shared = False
     for clear in range(2):
         for d in range(box.shape[0]):
-            wrapped_x0 = box[d, 0] % nx  # one modulo per disc: per box row they cost 0.35 of 0.5 ms
+            wrapped_x0 = box[d, 0] % nx  # one modulo per disc: two per box row cost 0.13 of 0.53 ms
             y = box[d, 1] % ny
             place = disc_start[d]
             for k in range(row_offset[d], row_offset[d + 1]):
@@ -331,15 +331,15 @@ def _list_cells(box, disc_start, row_offset, row_first, row_covered, nx, ny, cel
                 for piece in range(2):
                     a, b = spans[2 * piece], spans[2 * piece + 1]
                     if b > a:
-                        if not clear:
-                            for cell in range(a, b):
-                                cells[place] = cell
-                                place += 1
                         if clear:
                             for word in range(a >> 6, ((b - 1) >> 6) + 1):
                                 seen[word] = 0
-                        elif _mark_span(seen, a, b):
-                            shared = True
+                        else:
+                            for cell in range(a, b):
+                                cells[place] = cell
+                                place += 1
+                            if _mark_span(seen, a, b):
+                                shared = True
     return shared
 
 

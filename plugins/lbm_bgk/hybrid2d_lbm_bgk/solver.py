@@ -425,7 +425,6 @@ class LatticeFluid:
             setattr(self, name, store)
         return store[:size]
 
-
     def coupled_exchange(self) -> np.ndarray:
         """After ``step()``: the momentum each coupled cell gave the solid, -B sum_i Omega^S_i c_i (2, n), lattice
         units (per unit depth and time step)."""

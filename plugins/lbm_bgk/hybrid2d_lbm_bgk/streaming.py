@@ -472,11 +472,16 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
     """:func:`stream_collide_row` of row y, then :func:`_saturate_coupled_cell` for the coupled interior cells of
     that row, run by run: ``coupled_rows`` = (row_start (ny + 1,), run_x, run_length, run_slot) from
     :func:`index_coupled_cells`. Within a run the cells and their slots are consecutive, so the loop over it reads
-    and writes every array with unit stride; only a run's cells at x = 0 and x = nx - 1 wrap. (The loop stays
+    and writes every array with unit stride; only a run's cells at x = 0 and x = nx - 1 wrap (a select on the
+    neighbours' columns, so that the cell's code is inlined once per operator: a copy for each end had made the
+    coupled kernels' compilation 1.7 times longer). (The loop stays
     scalar: LLVM vectorises it only with unsigned indices and some 400 runtime alias checks, and for runs of a
     disc's width, ~10 cells, the checks cost what the vectors saved: 20.9 ms per step either way, 1,000 discs on
     1024^2, one thread.) The cells are inlined, with the arrays passed one by one: a function call per cell with the
-    arrays as arguments cost ~150 ns (reference counts of each array)."""
+    arrays as arguments cost ~150 ns (reference counts of each array). The solid term is arithmetic-bound: it is
+    compiled with fused multiply-adds (FUSED_MULTIPLY_ADD; the dense row function keeps its exact rounding), and
+    the loop is copied per solid operator so that the operator is a constant in it (a test per direction pair
+    had split the cell's code and spilled registers): 60 -> 47 ns per cell, one thread."""
     stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
     weight, velocity, exchange, operator, keep = coupling
     if operator == OPERATOR_NOBLE:  # the operator a constant in each copy of the loop: no branch in the cells
@@ -494,20 +499,12 @@ def _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velo
     north = (y + 1 if y < ny - 1 else 0) * nx
     for r in range(row_start[y], row_start[y + 1]):
         first = run_x[r]
-        stop = first + run_length[r]
         shift = run_slot[r] - first  # slot of cell x: x + shift
-        lo = first
-        hi = stop if stop < nx else nx - 1
-        if lo == 0:
-            _saturate_coupled_cell(src, dst, row, south, north, 0, nx - 1, 1 % nx, y, shift, accel, field, weight,
+        for x in range(first, first + run_length[r]):
+            west = x - 1 if x > 0 else nx - 1  # one copy of the cell for the ends too (half the compile time)
+            east = x + 1 if x < nx - 1 else 0
+            _saturate_coupled_cell(src, dst, row, south, north, x, west, east, y, x + shift, accel, field, weight,
                                    velocity, exchange, noble, keep)
-            lo = 1
-        for x in range(lo, hi):
-            _saturate_coupled_cell(src, dst, row, south, north, x, x - 1, x + 1, y, x + shift, accel, field, weight,
-                                   velocity, exchange, noble, keep)
-        if stop == nx and nx > 1:
-            _saturate_coupled_cell(src, dst, row, south, north, nx - 1, nx - 2, 0, y, nx - 1 + shift, accel, field,
-                                   weight, velocity, exchange, noble, keep)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
