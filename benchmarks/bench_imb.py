@@ -194,10 +194,10 @@ def main() -> None:
             ratios.append(base / total)
             print(f"{count:>6} {sim.coupler.cell_map.cells.size:>8} {base * 1e3:8.2f} {t['map'] * 1e3:8.2f} "
                   f"{t['fluid'] * 1e3:8.2f} {t['exchange'] * 1e3:9.2f} {t['particles'] * 1e3:8.2f} "
-                  f"{total * 1e3:8.2f} {cells / total / 1e6:7.1f} {base / total:8.0%}")
+                  f"{total * 1e3:8.2f} {cells / total / 1e6:7.1f} {base / total:8.1%}")
             del sim
-        print(f"{count:>6} discs: median of the {len(ratios)} ratios {statistics.median(ratios):.0%} "
-              f"(from {min(ratios):.0%} to {max(ratios):.0%})")
+        print(f"{count:>6} discs: median of the {len(ratios)} ratios {statistics.median(ratios):.1%} "
+              f"(from {min(ratios):.1%} to {max(ratios):.1%})")
     print("coupling cost (map + exchange + DEM) of the same 100 discs on two lattices:")
     for side in (size // 2, size):
         sim = Simulation(scene(side, 100))
