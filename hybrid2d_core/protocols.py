@@ -128,10 +128,11 @@ class SupportsPartialSaturation(Protocol):
         may reuse that array), B per cell (n,) in [0, 1], the solid velocity per cell (2, n), and the solid
         operator: "noble" (Omega^S_i = [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v_s)], Noble &
         Torczynski 1998), "superposition" (feq_i(rho, v_s) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)], Owen et
-        al. 2011) or "odd_bounce" (f*_i = g+_i + (1 - B) g-_i + B (6 w_i rho c_i.v_s - f-_i), the even and odd
-        parts f+-_i = (f_i +- f_opp(i))/2, g+ replaced by f+ where B = 1, and the cell's body force weighted by
-        1 - eps, ``fraction`` eps (n,), default B); f, rho and u those of the fluid's collision (u half-force
-        corrected). ``weight``, ``solid_velocity`` and ``fraction`` are read during the next step: the coupler
+        al. 2011), "odd_bounce" (f*_i = g+_i + (1 - B) g-_i + B (6 w_i rho c_i.v_s - f-_i), the even and odd
+        parts f+-_i = (f_i +- f_opp(i))/2; where B = 1, g+ replaced by f+ and a share s = 0.1 of the momentum set
+        to rho v_s instead of reflected; the cell's body force weighted by 1 - eps, ``fraction`` eps (n,), default
+        B) or "odd_bounce_reset" (the same with s = 1, for moving discs); f, rho and u those of the fluid's
+        collision (u half-force corrected). ``weight``, ``solid_velocity`` and ``fraction`` are read during the next step: the coupler
         leaves them alone until then."""
 
     def coupled_exchange(self) -> np.ndarray:

@@ -77,16 +77,16 @@ class PeriodicBGK:
     def _partially_saturated(self, f, post, rho, u, acceleration):
         """f* = g - B (g - f) + B Omega^S on the coupled cells (Noble & Torczynski 1998; Owen et al. 2011 for the
         superposition operator), or the odd bounce-back f* = g+ + (1 - B) g- + B (6 w rho c.v - f-) with the body
-        force moved from (1 - B) F to (1 - eps) F (where B = 1 a tenth of the momentum set to the solid's, not
-        reflected), and the momentum the solid receives, -B sum_i Omega^S_i c_i."""
+        force moved from (1 - B) F to (1 - eps) F (where B = 1 a share s of the momentum set to the solid's, not
+        reflected: a tenth for "odd_bounce", all of it for "odd_bounce_reset"), and the momentum the solid receives, -B sum_i Omega^S_i c_i."""
         b, v = self.weight, self.solid_velocity
         fe_u, fe_v = equilibrium(rho, u), equilibrium(rho, v)
-        if self.solid_operator == "odd_bounce":
+        if self.solid_operator in ("odd_bounce", "odd_bounce_reset"):
             g = post[:, self.cells]
             force = acceleration[:, None] * rho
             covered = b >= 1
             fe_u = equilibrium(rho, u - 0.5 * self.fraction * force / rho)  # the velocity of (1 - eps) F
-            reset = 0.1  # hybrid2d_lbm_bgk.streaming.COVERED_RESET: of a covered cell's momentum, set not reflected
+            reset = {"odd_bounce": 0.1, "odd_bounce_reset": 1.0}[self.solid_operator]  # of the momentum, set
             target = np.where(covered, (1 - reset) * (fe_v - fe_v[OPP]) + reset * (fe_u - fe_u[OPP] + fe_v - fe_v[OPP])
                               / 2, fe_v - fe_v[OPP])
             omega = f[OPP] - f + target

@@ -206,10 +206,13 @@ def test_the_solid_term_defaults_to_the_odd_bounce_back_for_fixed_discs_only():
     assert (fixed.params.solid_operator, fixed.params.weighting) == ("odd_bounce", "viscous")
     free = coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)))
     assert (free.params.solid_operator, free.params.weighting) == ("noble", "noble")
-    # the odd bounce-back reflects momentum about the disc's in the cells it partly covers, which feeds a moving
-    # disc's motion back on itself: refused
-    with pytest.raises(SceneError, match="fixed discs only"):
+    # the odd bounce-back reflects most of the momentum inside a disc about the disc's, which feeds a moving disc's
+    # motion back on itself: refused, naming its variant for moving discs, which takes the viscous weighting
+    with pytest.raises(SceneError, match="fixed discs only.*odd_bounce_reset"):
         coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)), solid_operator="odd_bounce")
+    reset = coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)),
+                    solid_operator="odd_bounce_reset")
+    assert (reset.params.solid_operator, reset.params.weighting) == ("odd_bounce_reset", "viscous")
 
 
 class CopyingBGK(PeriodicBGK):

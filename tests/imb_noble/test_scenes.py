@@ -12,7 +12,7 @@ from hybrid2d_core.registry import ComponentRecord, Registry
 from hybrid2d_core.scheduler import Simulation
 from hybrid2d_core.testing import FakeFluid, FakeParticles, check_component
 
-from hybrid2d_imb_noble.cases import dragged_disc, periodic_box
+from hybrid2d_imb_noble.cases import SETTLING, dragged_disc, periodic_box, settled_velocity, settling_scene
 from hybrid2d_imb_noble.coupler import resolve_solid_term, warn_if_tau_dependent
 from hybrid2d_imb_noble.params import CouplerParams
 
@@ -131,12 +131,20 @@ def test_observers_conform_and_write_netcdf(tmp_path):
 
 # ---------------------------------------------------------------------------------------- validation
 @pytest.mark.validation
-def test_momentum_of_fluid_and_disc_is_conserved_over_10000_steps():
+def with_solid_operator(scene, operator):
+    """``scene`` with the coupler's ``solid_operator`` option set (None: the default)."""
+    if operator is None:
+        return scene
+    return scene.evolve(coupling=attrs.evolve(scene.coupling, options={"solid_operator": operator}))
+
+
+@pytest.mark.parametrize("operator", [None, "odd_bounce_reset"])
+def test_momentum_of_fluid_and_disc_is_conserved_over_10000_steps(operator):
     # Fully periodic, no external force; a free disc moving against the fluid, spinning. What the solid term
     # takes from the fluid the disc receives, so fluid + disc momentum is constant to round-off (relative to the
     # sum of the magnitudes). One correction: the leapfrog starts with half a kick (v(dt/2) = v(0) + a(0) dt/2),
     # so the disc receives only half of the first step's load; that half is added back.
-    sim = Simulation(periodic_box(steps=10_000))
+    sim = Simulation(with_solid_operator(periodic_box(steps=10_000), operator))
     fluid0, disc0 = lattice_momentum(sim)
     sim.advance(1)
     first_half_kick = sim.coupler.force.sum(axis=0) * sim.dt / 2
@@ -148,8 +156,9 @@ def test_momentum_of_fluid_and_disc_is_conserved_over_10000_steps():
     assert np.abs(disc1 - disc0).max() > 0.5 * np.abs(disc0).max()  # the disc did exchange momentum
 
 
-def drag_history(local_damping, density_ratio=2.0, steps=3000):
-    sim = Simulation(dragged_disc(local_damping=local_damping, density_ratio=density_ratio, steps=steps))
+def drag_history(local_damping, density_ratio=2.0, steps=3000, operator=None):
+    sim = Simulation(with_solid_operator(dragged_disc(local_damping=local_damping, density_ratio=density_ratio,
+                                                      steps=steps), operator))
     units = sim.fluid.units
     c = units.dx / units.dt
     velocity, load = [], []
@@ -198,12 +207,42 @@ def test_light_disc_stays_stable():
     assert abs(velocity[-1] / fluid_mean - 1) < 0.01
 
 
-def test_restart_from_a_checkpoint_is_bit_exact(tmp_path):
-    # The coupler's state (last positions and angles for the solid velocity, last load) goes into the
-    # checkpoint through the core's attrs walk; a restarted run must match the uninterrupted one bit for bit.
-    straight = Simulation(periodic_box(steps=60))
+@pytest.mark.validation
+def test_a_disc_lighter_than_the_fluid_stays_stable_with_the_odd_bounce_reset():
+    # Density ratio 0.8, where the noble operator diverges within 100 steps: with the odd bounce-back's mean
+    # solid velocity over two fluid steps the feedback of the fluid inside the disc has roots of modulus
+    # sqrt(g / 2), g ~ 2 M_inside / m (docs/imb_noble.md). The impulsive start overshoots (the disc at rest takes
+    # the momentum of the moving fluid inside it and of its rim at once: 1.41 U at the first step); the disc must
+    # stay finite and end at the common velocity of disc and fluid within 1 %.
+    _, velocity, load, fluid_mean, _ = drag_history(0.0, density_ratio=0.8, steps=2000, operator="odd_bounce_reset")
+    assert np.all(np.isfinite(velocity)) and np.all(np.isfinite(load))
+    assert abs(velocity[-1] / fluid_mean - 1) < 0.01
+
+
+@pytest.mark.validation
+def test_a_settling_disc_falls_at_one_speed_whatever_tau_with_the_odd_bounce_reset():
+    # Issue 16's target for the drag (it must not move by more than 1 % over tau = 0.55-1.0), on a moving disc:
+    # the settling case (d = 10 cells, density ratio 1.5, lbm_trt) at three tau in diffusive scaling, the
+    # terminal velocity the mean over 12-20 Stokes relaxation times (cases.settled_velocity). Measured 1.0085 / 1.0091 / 1.0112 x Faxen's (0.27 %); the noble operator
+    # gives 1.0164 / 1.0249 / 1.0429 (2.6 %) and fails this bound; at d = 20 cells 0.9963 / 0.9960 / 0.9957
+    # against noble's 0.9992 / 1.0051 (tau 0.55 / 1.0).
+    terminal = []
+    for tau in (0.55, 0.7, 1.0):
+        case = dict(SETTLING, tau=tau)
+        scene = with_solid_operator(settling_scene(10, case=case, relaxation_times=20.0).evolve(outputs=()),
+                                    "odd_bounce_reset").with_fluid_solver("lbm_trt")
+        terminal.append(settled_velocity(scene, case))
+    assert np.ptp(terminal) / np.mean(terminal) < 0.01, terminal
+
+
+@pytest.mark.parametrize("operator", [None, "odd_bounce_reset"])
+def test_restart_from_a_checkpoint_is_bit_exact(tmp_path, operator):
+    # The coupler's state (the positions and angles of the last two maps for the solid velocity, last load) goes
+    # into the checkpoint through the core's attrs walk; a restarted run must match the uninterrupted one bit for
+    # bit.
+    straight = Simulation(with_solid_operator(periodic_box(steps=60), operator))
     straight.advance(60)
-    first = Simulation(periodic_box(steps=60))
+    first = Simulation(with_solid_operator(periodic_box(steps=60), operator))
     first.advance(30)
     path = first.checkpoint(tmp_path / "coupled.ckpt.nc")
     again = Simulation.restart(path)

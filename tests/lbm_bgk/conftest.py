@@ -49,7 +49,8 @@ def oracle_solid_term(f, g, weight, solid_velocity, operator, tau, force=None, f
         superposition:  Omega^S_i = feq_i(rho, v) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)]   (Owen et al. 2011);
 
     or the odd bounce-back: f* = g+ + (1 - B) g- + B (6 w rho c.v - f-) + 3 w c.(B - eps) F, f+- = (f +- f_opp)/2,
-    and where B = 1 f* = f+ + (1 - s) 6 w rho c.v + s (feq-(u') + feq-(v)) - f- with s = COVERED_RESET and
+    and where B = 1 f* = f+ + (1 - s) 6 w rho c.v + s (feq-(u') + feq-(v)) - f- with s = 0.1 ("odd_bounce") or
+    1 ("odd_bounce_reset") and
     u' = u - eps F / (2 rho) (``fraction`` eps: default B); Omega^S = f_opp - f + (the term added to -f-) for the
     exchange.
     Returns f* (9, n), the momentum the solid receives -B sum_i Omega^S_i c_i (2, n), rho (n,) and u (2, n)."""
@@ -58,14 +59,14 @@ def oracle_solid_term(f, g, weight, solid_velocity, operator, tau, force=None, f
     u = (c.T @ f + (0.0 if force is None else 0.5 * force)) / rho
     fe_u = equilibrium(rho, u[0], u[1])
     fe_v = equilibrium(rho, solid_velocity[0], solid_velocity[1])
-    if operator == "odd_bounce":
+    if operator in ("odd_bounce", "odd_bounce_reset"):
         eps = weight if fraction is None else fraction
         covered = weight >= 1.0
         u_cell = u if force is None else u - 0.5 * eps * force / rho  # the velocity of the force (1 - eps) F
         fe_u = equilibrium(rho, u_cell[0], u_cell[1])
         reflected = fe_v - fe_v[OPPOSITE]  # 6 w rho c.v: Ladd's bounce-back where B < 1
         reset = (fe_u - fe_u[OPPOSITE] + fe_v - fe_v[OPPOSITE]) / 2  # feq-(u) + feq-(v) where B = 1
-        share = streaming.COVERED_RESET  # of a covered cell's momentum set to the solid's rather than reflected
+        share = {"odd_bounce": 0.1, "odd_bounce_reset": 1.0}[operator]  # of a covered cell's momentum, set
         target = np.where(covered, (1 - share) * reflected + share * reset, reflected)
         omega = f[OPPOSITE] - f + target
         even = np.where(covered, f + f[OPPOSITE], g + g[OPPOSITE]) / 2

@@ -165,7 +165,7 @@ def coupling_of(rng, n, operator, tau):
     return streaming.coupling_arrays(weight, velocity, np.full((2, n), np.nan), operator, tau, fraction)
 
 
-OPERATORS = ["odd_bounce", "noble", "superposition"]
+OPERATORS = ["odd_bounce", "odd_bounce_reset", "noble", "superposition"]
 
 
 @pytest.mark.parametrize("operator", OPERATORS)
@@ -205,7 +205,7 @@ def test_coupled_dense_pass_is_pull_collision_and_solid_term(operator, forcing, 
     # mass stays; the momentum the solid term gives the fluid is what the solid receives (the odd bounce-back
     # moves the body force of the cell from (1 - B) F to (1 - eps) F besides)
     solid_term = out.reshape(9, -1)[:, cells] - dense.reshape(9, -1)[:, cells] * (1 - weight) - weight * pre
-    moved = 0.0 if force is None or operator != "odd_bounce" else (weight - fraction) * force
+    moved = 0.0 if force is None or not operator.startswith("odd_bounce") else (weight - fraction) * force
     np.testing.assert_allclose(solid_term.sum(axis=0), 0.0, atol=1e-15)
     np.testing.assert_allclose(VELOCITIES.T @ solid_term - moved, -coupling[2][:, slots], atol=1e-16)
 

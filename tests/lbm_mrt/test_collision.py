@@ -168,7 +168,7 @@ def test_float32_populations_compute_in_float32(operator, c_s):
     np.testing.assert_allclose(post32, post64, rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("operator", ["odd_bounce", "noble", "superposition"])
+@pytest.mark.parametrize("operator", ["odd_bounce", "odd_bounce_reset", "noble", "superposition"])
 @pytest.mark.parametrize("variant", ["stream_collide_coupled", "stream_collide_coupled_serial"])
 def test_mrt_dense_pass_with_coupled_cells_applies_the_solid_term(operator, variant):
     """The shared coupled-cell loop bound to MRT (with a force field): the dense pass everywhere, and on the coupled

@@ -157,6 +157,22 @@ def settling_scene(diameter_cells: int, *, relaxation_times: float = 80.0, case=
                  outputs=(OutputSpec("particles", every=every), OutputSpec("hydrodynamic_load", every=every)))
 
 
+def settled_velocity(scene: Scene, case=SETTLING, window: float = 0.4) -> float:
+    """Run a :func:`settling_scene` ``scene`` (of the case ``case``) and return its terminal velocity over
+    Faxen's: the fall over the last ``window`` of the run divided by the time, so that the ripple of the disc
+    crossing cells averages out."""
+    from hybrid2d_core.scheduler import Simulation
+
+    sim = Simulation(scene)
+    steps = scene.run.steps
+    first = int(round((1 - window) * steps))
+    sim.advance(first)
+    start, then = sim.particles.state()["position"][0, 1], sim.time
+    sim.advance(steps - first)
+    fall = start - sim.particles.state()["position"][0, 1]
+    return fall / (sim.time - then) / settling_terminal_velocity(case)
+
+
 # ------------------------------------------------------------------------------- the thesis's periodic drag
 def white_cylinder_cd(reynolds: float) -> float:
     """White's (1991, Eq. 3-225) fit for an isolated cylinder, Cd = 1 + 10 Re^(-2/3) (1 < Re < 2e5)."""

@@ -19,7 +19,10 @@ pushes back with F ~ -M_inside (v_s(t) - v_s(t - dt)) / dt. With the synchronous
 integrator, v(t) = v(t - dt/2) + a(t) dt/2, that feedback is amplified by the extrapolation a(t) dt/2 and the
 explicit coupling diverges for density ratios below 2 (amplification factor -1.25 per step measured at 1.3);
 with the mean velocity it is stable for any disc heavier than the fluid it displaces (a root of modulus
-M_inside / m < 1). docs/imb_noble.md gives the analysis.
+M_inside / m < 1). docs/imb_noble.md gives the analysis. "odd_bounce_reset" also bounces the momentum of its
+partly covered cells back about the disc's, which about doubles that feedback; it uses the mean over the last two
+fluid steps, (x(t) - x(t - 2 dt)) / (2 dt), whose feedback y_n = -g (y_(n-1) + y_(n-2)) / 2 has roots of modulus
+sqrt(g / 2), stable up to g = 2.
 """
 
 from __future__ import annotations
@@ -133,7 +136,8 @@ class NobleCoupler:
     torque: np.ndarray = attrs.field(init=False)
     _disc_velocity: np.ndarray = attrs.field(init=False)
     _disc_spin: np.ndarray = attrs.field(init=False)
-    _previous: tuple | None = attrs.field(init=False, default=None)
+    _previous: tuple | None = attrs.field(init=False, default=None)  # (position, angle) at the last map
+    _earlier: tuple | None = attrs.field(init=False, default=None)  # and at the one before it
     _scratch: tuple = attrs.field(init=False)
     _map_space: Workspace = attrs.field(init=False, factory=Workspace)
     all_fixed: bool = attrs.field(init=False, default=False)  # every disc is fixed: the map is built once
@@ -211,21 +215,26 @@ class NobleCoupler:
         self._hand_cells()
 
     def _solid_velocity(self, state, position) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity [m/s] and spin [rad/s] of each disc over the last fluid step (module docstring): the
-        displacement (minimum image on periodic axes) and the change of angle divided by dt; at the first step,
-        and for the spin of a particle state without "angle", the state's own values."""
+        """Velocity [m/s] and spin [rad/s] of each disc over the last fluid step (module docstring), or over the
+        last two with "odd_bounce_reset": the displacement since that map (minimum image on periodic axes) and the
+        change of angle divided by the time between; over the one step there is at the second map of
+        "odd_bounce_reset"; at the first, and for the spin of a particle state without "angle", the state's own
+        values."""
         angle = np.array(state["angle"], dtype=np.float64) if "angle" in state else None
-        previous = self._previous
-        self._previous = (position, angle)
-        if previous is None:
+        if self.params.solid_operator == "odd_bounce_reset" and self._earlier is not None:
+            steps, earlier = 2, self._earlier
+        else:
+            steps, earlier = 1, self._previous
+        self._earlier, self._previous = self._previous, (position, angle)
+        if earlier is None:
             return np.asarray(state["velocity"], dtype=np.float64), np.asarray(state["spin"], dtype=np.float64)
-        dt = float(self.fluid.dt)
-        displacement = position - previous[0]
+        dt = float(self.fluid.dt) * steps
+        displacement = position - earlier[0]
         for axis in range(2):
             if self.periodic[axis]:
                 length = self.domain_size[axis]
                 displacement[:, axis] -= length * np.round(displacement[:, axis] / length)
-        spin = (angle - previous[1]) / dt if angle is not None else np.asarray(state["spin"], dtype=np.float64)
+        spin = (angle - earlier[1]) / dt if angle is not None else np.asarray(state["spin"], dtype=np.float64)
         return displacement / dt, spin
 
     # ------------------------------------------------------------------------------------------- phase 3
@@ -262,28 +271,30 @@ def _requires(context, kind: str, name: str, capability: str) -> None:
                          f"{name!r} declares {sorted(record.capabilities)}")
 
 
-#: The (solid_operator, weighting) with which a fixed disc's drag does not move with tau in a TRT fluid, or in an
-#: MRT fluid whose energy rates follow tau (measured on square arrays of cylinders, docs/imb_noble.md); BGK moves
-#: it whatever the solid term (its magic parameter is (tau - 1/2)^2).
-TAU_INDEPENDENT_SOLID_TERM = ("odd_bounce", "viscous")
+#: The (solid_operator, weighting) with which a disc's drag does not move with tau in a TRT fluid, or in an MRT
+#: fluid whose energy rates follow tau (measured on square arrays of fixed cylinders and on a settling disc,
+#: docs/imb_noble.md); BGK moves it whatever the solid term (its magic parameter is (tau - 1/2)^2).
+TAU_INDEPENDENT_SOLID_TERMS = (("odd_bounce", "viscous"), ("odd_bounce_reset", "viscous"))
 
 
 def resolve_solid_term(params: CouplerParams, all_fixed: bool) -> CouplerParams:
     """``params`` with "auto" operator and weighting resolved: the odd bounce-back and the viscous weighting when
-    every disc is fixed, else Noble & Torczynski's operator and weighting. The odd bounce-back reflects the
-    momentum of its partly covered cells about the solid's, which feeds a moving disc's motion back on itself
-    (docs/imb_noble.md); it is validated for fixed discs only and refused for scenes with moving discs."""
+    every disc is fixed, else Noble & Torczynski's operator and weighting; the viscous weighting with either odd
+    bounce-back. "odd_bounce" reflects most of the momentum of the fluid inside a disc about the disc's, which
+    feeds a moving disc's motion back on itself (docs/imb_noble.md): it is refused for scenes with moving discs,
+    for which "odd_bounce_reset" is the odd bounce-back to use."""
     operator = params.solid_operator
     if operator == "auto":
         operator = "odd_bounce" if all_fixed else "noble"
     if operator == "odd_bounce" and not all_fixed:
         raise SceneError("coupling.options.solid_operator", operator,
-                         "the odd bounce-back is for fixed discs only: it reflects the momentum of the fluid "
-                         "in the cells a disc partly covers about the disc's, which feeds a moving disc's motion "
-                         "back on itself (docs/imb_noble.md); use 'noble' (the default for moving discs)")
+                         "the odd bounce-back is for fixed discs only: it reflects most of the momentum of the "
+                         "fluid inside a disc about the disc's, which feeds a moving disc's motion back on itself "
+                         "(docs/imb_noble.md); use 'odd_bounce_reset' (its variant for moving discs, whose drag "
+                         "does not move with tau) or 'noble' (the default for moving discs)")
     weighting = params.weighting
     if weighting == "auto":
-        weighting = "viscous" if operator == "odd_bounce" else "noble"
+        weighting = "viscous" if operator.startswith("odd_bounce") else "noble"
     return attrs.evolve(params, solid_operator=operator, weighting=weighting)
 
 
@@ -300,7 +311,7 @@ def warn_if_tau_dependent(fluid, params: CouplerParams) -> None:
     """Warn when the drag on the fixed discs of a scene whose fluid section is ``fluid`` is known to move with the
     relaxation time, and say what to choose instead."""
     term = (params.solid_operator, params.weighting)
-    if term != TAU_INDEPENDENT_SOLID_TERM:
+    if term not in TAU_INDEPENDENT_SOLID_TERMS:
         what = f"solid_operator = {term[0]!r} with weighting = {term[1]!r}"
     elif fluid.solver == "lbm_trt" or (fluid.solver == "lbm_mrt" and mrt_rates_follow_tau(fluid)):
         return

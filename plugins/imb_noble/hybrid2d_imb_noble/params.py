@@ -8,7 +8,7 @@ from hybrid2d_core.scene import in_range, non_negative
 
 SOLID_FRACTIONS = ("exact", "subcell", "distance")
 WEIGHTINGS = ("auto", "noble", "fraction", "viscous")
-OPERATORS = ("auto", "noble", "superposition", "odd_bounce")
+OPERATORS = ("auto", "noble", "superposition", "odd_bounce", "odd_bounce_reset")
 BUOYANCY = ("auto", "explicit", "none")
 
 
@@ -33,14 +33,17 @@ class CouplerParams:
     ``subcells`` x ``subcells`` sample points inside the disc) or "distance" (the ramp clip(r + 1/2 - d, 0, 1) of
     the distance d from the disc centre to the cell centre, in cells).
     ``solid_operator``: "odd_bounce" (the odd part of the populations bounced back about the solid's momentum, the
-    even part the fluid's own, the body force weighted by 1 - eps; fixed discs only), "noble" (bounce-back of the
-    non-equilibrium part, Noble & Torczynski 1998) or "superposition" (Owen et al. 2011, after Holdych 2003);
-    "auto" (default): "odd_bounce" when every disc is fixed, else "noble".
+    even part the fluid's own, the body force weighted by 1 - eps; in fully covered cells a tenth of the momentum
+    set to the solid's, the rest reflected; fixed discs only), "odd_bounce_reset" (the same with the momentum of
+    fully covered cells set to the solid's; for moving discs), "noble" (bounce-back of the non-equilibrium part,
+    Noble & Torczynski 1998) or "superposition" (Owen et al. 2011, after Holdych 2003); "auto" (default):
+    "odd_bounce" when every disc is fixed, else "noble".
     ``weighting``: "viscous" (B / (1 - B) = kappa (tau - 1/2) eps / (1 - eps)), "noble" (B = eps (tau - 1/2) /
     ((1 - eps) + (tau - 1/2)), Noble & Torczynski 1998, thesis Eq. 2.40) or "fraction" (B = eps); "auto"
-    (default): "viscous" with the odd bounce-back, else "noble".
-    With a TRT fluid, the odd bounce-back and the viscous weighting give a drag on fixed discs that does not move
-    with tau (docs/imb_noble.md); the coupler warns about the other combinations in scenes of fixed discs.
+    (default): "viscous" with the odd bounce-backs, else "noble".
+    With a TRT fluid, the odd bounce-backs and the viscous weighting give a drag that does not move with tau, on
+    fixed ("odd_bounce") and on moving discs ("odd_bounce_reset"; docs/imb_noble.md); the coupler warns about the
+    other combinations in scenes of fixed discs.
     ``buoyancy``: "auto" adds the Archimedes force -rho_f A g (A = pi r^2 per unit depth, g the particles'
     gravity) when the fluid carries no body force, and nothing when it does (its pressure gradient then reaches
     the discs through the solid term); "explicit" always adds it; "none" never does.

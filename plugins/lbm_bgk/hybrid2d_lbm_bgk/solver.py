@@ -434,8 +434,8 @@ class LatticeFluid:
     # -------------------------------------------------------------------------- SupportsPartialSaturation
     def set_coupled_cells(self, cells, weight, solid_velocity, operator: str, fraction=None) -> None:
         """The partially saturated cells of the next step (SupportsPartialSaturation): flat y * nx + x, unique, with
-        B (n,) and the solid velocity (2, n) per cell, the solid operator ("odd_bounce", "noble" or
-        "superposition") and, for the odd bounce-back, the solid fraction eps (n,) that weights the body force
+        B (n,) and the solid velocity (2, n) per cell, the solid operator ("odd_bounce",
+        "odd_bounce_reset", "noble" or "superposition") and, for the odd bounce-backs, the solid fraction eps (n,) that weights the body force
         (default: B). ``weight``, ``solid_velocity`` and ``fraction`` are read by the next step, so the caller must
         leave them alone until it is done; ``cells`` are copied. Handing over the same cells as last time costs one
         comparison."""

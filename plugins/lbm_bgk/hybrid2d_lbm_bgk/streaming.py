@@ -432,29 +432,35 @@ def column_moments(populations, column):
 
 # ------------------------------------------------------------------------------ partially saturated cells
 #: Solid collision operators of a partially saturated cell: the odd bounce-back (the default of imb_noble, whose
-#: drag does not move with tau with a TRT or MRT fluid, docs/imb_noble.md), Noble & Torczynski's (1998)
-#: bounce-back of the non-equilibrium part, or the superposition operator that Owen et al. (2011) compare with it
-#: (Holdych 2003).
-SOLID_OPERATORS = {"noble": 0, "superposition": 1, "odd_bounce": 2}
+#: drag does not move with tau with a TRT or MRT fluid, docs/imb_noble.md) in its two variants, Noble &
+#: Torczynski's (1998) bounce-back of the non-equilibrium part, or the superposition operator that Owen et al.
+#: (2011) compare with it (Holdych 2003). The two odd bounce-backs share a code and differ by the share s of a
+#: fully covered cell's momentum set to the solid's (:data:`COVERED_RESET`).
+SOLID_OPERATORS = {"noble": 0, "superposition": 1, "odd_bounce": 2, "odd_bounce_reset": 2}
 OPERATOR_NOBLE = SOLID_OPERATORS["noble"]
 OPERATOR_SUPERPOSITION = SOLID_OPERATORS["superposition"]
 OPERATOR_ODD_BOUNCE = SOLID_OPERATORS["odd_bounce"]
-#: The share of a fully covered cell's momentum that the odd bounce-back sets to the solid's instead of reflecting
-#: it: j* - rho v = -(1 - COVERED_RESET) (j - rho v), so that momentum left inside a disc dies out instead of
-#: ringing from step to step.
-COVERED_RESET = 0.1
+#: The share s of a fully covered cell's momentum that each odd bounce-back sets to the solid's instead of
+#: reflecting it: j* - rho v = -(1 - s) (j - rho v). "odd_bounce" (fixed discs): s = 0.1, so that momentum left
+#: inside a disc dies out instead of ringing from step to step. "odd_bounce_reset" (moving discs): s = 1, the
+#: momentum of the fluid inside a disc set to the disc's every step, as Noble & Torczynski's operator does; a
+#: reflected share would feed the disc's motion back on itself (docs/imb_noble.md).
+COVERED_RESET = {"odd_bounce": 0.1, "odd_bounce_reset": 1.0}
 
 
 def coupling_arrays(weight, solid_velocity, exchange, operator: str, tau: float, fraction=None) -> tuple:
     """The ``coupling`` tuple the kernels read: (B (n,), solid velocity (2, n), exchange (2, n) written by the
-    step, the operator's code, 1 - 1/tau, solid fraction eps (n,): the body force of a cell of the odd bounce-back
-    is weighted by 1 - eps; ``weight`` itself when not given), float64 arrays, lattice units."""
-    return (weight, solid_velocity, exchange, np.int64(SOLID_OPERATORS[operator]), 1.0 - 1.0 / tau,
+    step, the operator's code, the operator's parameter (1 - 1/tau for the superposition operator, the covered
+    cells' reset share s for the odd bounce-backs, unused by the noble operator), solid fraction eps (n,): the body
+    force of a cell of the odd bounce-back is weighted by 1 - eps; ``weight`` itself when not given), float64
+    arrays, lattice units."""
+    parameter = COVERED_RESET[operator] if operator in COVERED_RESET else 1.0 - 1.0 / tau
+    return (weight, solid_velocity, exchange, np.int64(SOLID_OPERATORS[operator]), parameter,
             weight if fraction is None else fraction)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _solid_pair(f_i, f_o, g_i, g_o, w, cu, cv, rho, uu, vv, b, operator, keep):
+def _solid_pair(f_i, f_o, g_i, g_o, w, cu, cv, rho, uu, vv, b, operator, parameter):
     """The solid term on the pair of opposite directions i, o = opp(i) (weight w, c_i.u = cu, c_i.v = cv): the
     populations f*_i, f*_o of :func:`solid_collision` and Omega^S_i - Omega^S_o (times c_i: their momentum).
 
@@ -466,8 +472,8 @@ def _solid_pair(f_i, f_o, g_i, g_o, w, cu, cv, rho, uu, vv, b, operator, keep):
     bounce-back; Omega^S_i = f_o - f_i + 6 w rho c_i.v); where B = 1 against the noble operator's odd part."""
     wr = w * rho
     if operator == OPERATOR_ODD_BOUNCE:
-        if b >= 1.0:  # a covered cell: its even part kept, its momentum reflected, a share COVERED_RESET reset
-            target = (1.0 - COVERED_RESET) * 6.0 * wr * cv + COVERED_RESET * 3.0 * wr * (cu + cv)
+        if b >= 1.0:  # a covered cell: its even part kept, its momentum reflected but for a share s reset
+            target = (1.0 - parameter) * 6.0 * wr * cv + parameter * 3.0 * wr * (cu + cv)
             even = 0.5 * (f_i + f_o)
             odd = 0.5 * (f_o - f_i) + target
             return (even + odd, even - odd, 2.0 * (f_o - f_i + target))
@@ -483,13 +489,13 @@ def _solid_pair(f_i, f_o, g_i, g_o, w, cu, cv, rho, uu, vv, b, operator, keep):
     else:
         even_u = 1.0 + 4.5 * cu * cu - 1.5 * uu
         even_v = 1.0 + 4.5 * cv * cv - 1.5 * vv
-        omega_i = keep * (f_i - wr * (even_u + 3.0 * cu)) - (f_i - wr * (even_v + 3.0 * cv))
-        omega_o = keep * (f_o - wr * (even_u - 3.0 * cu)) - (f_o - wr * (even_v - 3.0 * cv))
+        omega_i = parameter * (f_i - wr * (even_u + 3.0 * cu)) - (f_i - wr * (even_v + 3.0 * cv))
+        omega_o = parameter * (f_o - wr * (even_u - 3.0 * cu)) - (f_o - wr * (even_v - 3.0 * cv))
     return (g_i - b * (g_i - f_i) + b * omega_i, g_o - b * (g_o - f_o) + b * omega_o, omega_i - omega_o)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def solid_collision(f, g, rho, ux, uy, b, vx, vy, operator, keep):
+def solid_collision(f, g, rho, ux, uy, b, vx, vy, operator, parameter):
     """The partially saturated collision of one cell (Noble & Torczynski 1998):
 
         f*_i = g_i - B (g_i - f_i) + B Omega^S_i,
@@ -501,16 +507,17 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, operator, keep):
         noble:          [f_opp(i) - feq_opp(i)(rho, u)] - [f_i - feq_i(rho, v)]             (N&T Eq. 8)
         superposition:  feq_i(rho, v) - f_i + (1 - 1/tau) [f_i - feq_i(rho, u)]      (Owen et al. 2011)
 
-    with ``keep`` = 1 - 1/tau. The odd bounce-back instead weights only the odd part of the fluid's collision
+    with ``parameter`` = 1 - 1/tau. The odd bounce-back instead weights only the odd part of the fluid's collision
     against its bounce-back about the solid's momentum:
 
         odd_bounce:     f*_i = g+_i + (1 - B) g-_i + B (6 w_i rho c_i.v - f-_i),  f+-_i = (f_i +- f_opp(i))/2,
 
     (Ladd's 1994 moving-wall bounce-back of the odd part) where B < 1, and where B = 1 (a fully covered cell)
     f*_i = f+_i + (1 - s) 6 w_i rho c_i.v + s (feq-_i(rho, u) + feq-_i(rho, v)) - f-_i, feq-_i(rho, a) =
-    3 w_i rho c_i.a, s = COVERED_RESET: the same bounce-back with a share s of the momentum set to rho v (the odd
-    part of the noble operator's result) rather than reflected, so that momentum left inside a disc dies out
-    instead of ringing from step to step. All three conserve mass. Returns (f* as a 9-tuple, and the momentum the
+    3 w_i rho c_i.a, s = ``parameter`` (COVERED_RESET: 0.1 for "odd_bounce", 1 for "odd_bounce_reset"): the same
+    bounce-back with a share s of the momentum set to rho v (the odd part of the noble operator's result) rather
+    than reflected, so that momentum left inside a disc dies out instead of ringing from step to step. All of
+    them conserve mass. Returns (f* as a 9-tuple, and the momentum the
     solid receives, -B sum_i Omega^S_i c_i, as mx, my; for the odd bounce-back Omega^S_i = f_opp(i) - f_i + (the
     term added to -f-_i), so that it is 2 B (j - rho v), j = sum_i f_i c_i, and (2 - s) (j - rho v) where B = 1).
     Computed in float64 whatever the populations' precision."""
@@ -521,11 +528,11 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, operator, keep):
     vv = vx * vx + vy * vy
     w_a = 1.0 / 9.0
     w_d = 1.0 / 36.0
-    rest = _solid_pair(f[0], f[0], g[0], g[0], 4.0 / 9.0, 0.0, 0.0, rho, uu, vv, b, operator, keep)
-    east = _solid_pair(f[1], f[3], g[1], g[3], w_a, ux, vx, rho, uu, vv, b, operator, keep)
-    north = _solid_pair(f[2], f[4], g[2], g[4], w_a, uy, vy, rho, uu, vv, b, operator, keep)
-    north_east = _solid_pair(f[5], f[7], g[5], g[7], w_d, ux + uy, vx + vy, rho, uu, vv, b, operator, keep)
-    north_west = _solid_pair(f[6], f[8], g[6], g[8], w_d, uy - ux, vy - vx, rho, uu, vv, b, operator, keep)
+    rest = _solid_pair(f[0], f[0], g[0], g[0], 4.0 / 9.0, 0.0, 0.0, rho, uu, vv, b, operator, parameter)
+    east = _solid_pair(f[1], f[3], g[1], g[3], w_a, ux, vx, rho, uu, vv, b, operator, parameter)
+    north = _solid_pair(f[2], f[4], g[2], g[4], w_a, uy, vy, rho, uu, vv, b, operator, parameter)
+    north_east = _solid_pair(f[5], f[7], g[5], g[7], w_d, ux + uy, vx + vy, rho, uu, vv, b, operator, parameter)
+    north_west = _solid_pair(f[6], f[8], g[6], g[8], w_d, uy - ux, vy - vx, rho, uu, vv, b, operator, parameter)
     mx = -b * (east[2] + north_east[2] - north_west[2])
     my = -b * (north[2] + north_east[2] + north_west[2])
     return ((rest[0], east[0], north[0], east[1], north[1], north_east[0], north_west[0], north_east[1],
@@ -534,7 +541,7 @@ def solid_collision(f, g, rho, ux, uy, b, vx, vy, operator, keep):
 
 @njit(error_model="numpy", inline="always")
 def _store_solid(f, g, rho, ux, uy, fx, fy, dst, column, slot, weight, velocity, exchange, fraction, operator,
-                 keep):
+                 parameter):
     """:func:`store_partially_saturated` with the arrays of ``coupling`` unpacked: f* stored in column ``column``
     of the (9, P) buffer ``dst``. (fx, fy) is the cell's body-force density F: the odd bounce-back adds
     3 w_i c_i.(B - eps) F, so that the fluid of the cell feels (1 - eps) F instead of the (1 - B) F of the
@@ -544,7 +551,7 @@ def _store_solid(f, g, rho, ux, uy, fx, fy, dst, column, slot, weight, velocity,
         ux = ux - 0.5 * fraction[slot] * fx / rho
         uy = uy - 0.5 * fraction[slot] * fy / rho
     out, mx, my = solid_collision((f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]), g, rho, ux, uy,
-                                  b, velocity[0, slot], velocity[1, slot], operator, keep)
+                                  b, velocity[0, slot], velocity[1, slot], operator, parameter)
     if operator == OPERATOR_ODD_BOUNCE:
         share = 3.0 * (b - fraction[slot])
         px = share * fx
@@ -572,21 +579,21 @@ def store_partially_saturated(f, g, rho, ux, uy, fx, fy, dst, cell, slot, coupli
     entry ``slot`` of ``coupling`` (:func:`coupling_arrays`) and the cell's body-force density (fx, fy); record in
     that entry the momentum the solid receives. A call per cell (the sparse pass): numba 0.68 lost the stores
     into the arrays of ``coupling`` when the tuple was unpacked in a function inlined at the IR level."""
-    weight, velocity, exchange, operator, keep, fraction = coupling
+    weight, velocity, exchange, operator, parameter, fraction = coupling
     if operator == OPERATOR_NOBLE:
         _store_solid(f, g, rho, ux, uy, fx, fy, dst, cell, slot, weight, velocity, exchange, fraction,
-                     OPERATOR_NOBLE, keep)
+                     OPERATOR_NOBLE, parameter)
     elif operator == OPERATOR_SUPERPOSITION:
         _store_solid(f, g, rho, ux, uy, fx, fy, dst, cell, slot, weight, velocity, exchange, fraction,
-                     OPERATOR_SUPERPOSITION, keep)
+                     OPERATOR_SUPERPOSITION, parameter)
     else:
         _store_solid(f, g, rho, ux, uy, fx, fy, dst, cell, slot, weight, velocity, exchange, fraction,
-                     OPERATOR_ODD_BOUNCE, keep)
+                     OPERATOR_ODD_BOUNCE, parameter)
 
 
 @njit(error_model="numpy", inline="always")
 def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel, field, weight, velocity, exchange,
-                           fraction, operator, keep):
+                           fraction, operator, parameter):
     """Coupled cell x of row y, away from any boundary, just after the dense pass over its row: f pulled again
     from the (9, P) buffer ``src`` (row offsets ``row``, ``south``, ``north`` and the wrapped neighbours w, e of
     :func:`_pull_collide`), the fluid's collision g read back from ``dst`` (both still in the cache), rho and the
@@ -611,7 +618,7 @@ def _saturate_coupled_cell(src, dst, row, south, north, x, w, e, y, slot, accel,
         jx += 0.5 * fx
         jy += 0.5 * fy
     _store_solid(f, g, rho, jx / rho, jy / rho, fx, fy, dst, column, slot, weight, velocity, exchange, fraction,
-                 operator, keep)
+                 operator, parameter)
 
 
 @njit(error_model="numpy", **FUSED_MULTIPLY_ADD)
@@ -630,21 +637,21 @@ def stream_collide_coupled_row(src, dst, y, ny, nx, rates, accel, field, coupled
     the loop is copied per solid operator so that the operator is a constant in it (a test per direction pair
     had split the cell's code and spilled registers): 60 -> 47 ns per cell, one thread."""
     stream_collide_row(src, dst, y, ny, nx, rates, accel, field)
-    weight, velocity, exchange, operator, keep, fraction = coupling
+    weight, velocity, exchange, operator, parameter, fraction = coupling
     if operator == OPERATOR_NOBLE:  # the operator a constant in each copy of the loop: no branch in the cells
         _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, fraction,
-                       OPERATOR_NOBLE, keep)
+                       OPERATOR_NOBLE, parameter)
     elif operator == OPERATOR_SUPERPOSITION:
         _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, fraction,
-                       OPERATOR_SUPERPOSITION, keep)
+                       OPERATOR_SUPERPOSITION, parameter)
     else:
         _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, fraction,
-                       OPERATOR_ODD_BOUNCE, keep)
+                       OPERATOR_ODD_BOUNCE, parameter)
 
 
 @njit(error_model="numpy", inline="always")
 def _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velocity, exchange, fraction, operator,
-                   keep):
+                   parameter):
     """The loop of :func:`stream_collide_coupled_row` over the coupled runs of row y."""
     row_start, run_x, run_length, run_slot = coupled_rows
     row = y * nx
@@ -657,7 +664,7 @@ def _saturate_runs(src, dst, y, ny, nx, accel, field, coupled_rows, weight, velo
             west = x - 1 if x > 0 else nx - 1  # one copy of the cell for the ends too (half the compile time)
             east = x + 1 if x < nx - 1 else 0
             _saturate_coupled_cell(src, dst, row, south, north, x, west, east, y, x + shift, accel, field, weight,
-                                   velocity, exchange, fraction, operator, keep)
+                                   velocity, exchange, fraction, operator, parameter)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
