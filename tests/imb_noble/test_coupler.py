@@ -128,16 +128,19 @@ def test_spinning_disc_torque_converges_with_resolution():
 
 
 @pytest.mark.validation
-def test_free_spinning_disc_slows_down_without_reversing():
+@pytest.mark.parametrize("operator, start_up", [("noble", 10), ("odd_bounce_reset", 30)])
+def test_free_spinning_disc_slows_down_without_reversing(operator, start_up):
     # The fluid inside the disc starts at rest, so the first steps share the disc's angular momentum with it
     # (the interior fluid has the inertia of a disc of the fluid's density); after that the exterior fluid
-    # brakes the disc: the torque opposes the spin and the spin falls monotonically, without reversing.
+    # brakes the disc: the torque opposes the spin and the spin falls monotonically, without reversing. The
+    # start-up rings: the torque alternates in sign for about 5 steps with the noble operator and 20 with the odd
+    # bounce-back, whose partly covered cells reflect the rim's momentum (docs/imb_noble.md).
     fluid = PeriodicBGK((32, 32), 0.8, LATTICE)
     radius = 6.0
     mass = 2.0 * math.pi * radius**2
     discs = FreeDiscs(np.array([[16.0, 16.0]]), np.array([radius]), np.array([mass]), spin=np.array([0.004]))
-    coupler = coupled(fluid, discs)
-    run(coupler, fluid, discs, 10)
+    coupler = coupled(fluid, discs, solid_operator=operator)
+    run(coupler, fluid, discs, start_up)
     spins, torques = [], []
     for _ in range(300):
         run(coupler, fluid, discs, 1)
@@ -206,13 +209,30 @@ def test_the_solid_term_defaults_to_the_odd_bounce_back_for_fixed_discs_only():
     assert (fixed.params.solid_operator, fixed.params.weighting) == ("odd_bounce", "viscous")
     free = coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)))
     assert (free.params.solid_operator, free.params.weighting) == ("noble", "noble")
-    # the odd bounce-back reflects most of the momentum inside a disc about the disc's, which feeds a moving disc's
-    # motion back on itself: refused, naming its variant for moving discs, which takes the viscous weighting
-    with pytest.raises(SceneError, match="fixed discs only.*odd_bounce_reset"):
-        coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)), solid_operator="odd_bounce")
     reset = coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)),
                     solid_operator="odd_bounce_reset")
     assert (reset.params.solid_operator, reset.params.weighting) == ("odd_bounce_reset", "viscous")
+    # the odd bounce-back reflects most of the momentum inside a disc about the disc's, which feeds a moving disc's
+    # motion back on itself: refused, naming its variant for moving discs
+    with pytest.raises(SceneError, match="fixed discs only.*odd_bounce_reset"):
+        coupled(fluid, FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1)), solid_operator="odd_bounce")
+
+
+def test_the_solid_velocity_is_the_mean_over_one_fluid_step_or_two_with_the_odd_bounce_reset():
+    # A disc moving at 0.01 cells per step for two steps, then stopped: the noble operator's v_s is the last step's
+    # mean (0 at once), the odd bounce-back's for moving discs the mean over the last two (half, then 0); the
+    # first map takes the state's velocity.
+    for operator, expected in (("noble", [0.01, 0.01, 0.01, 0.0, 0.0]),
+                               ("odd_bounce_reset", [0.01, 0.01, 0.01, 0.005, 0.0])):
+        fluid = PeriodicBGK((30, 30), 0.8, LATTICE)
+        discs = FreeDiscs(np.array([[10.2, 12.3]]), np.array([4.0]), np.ones(1), velocity=np.array([[0.01, 0.0]]))
+        coupler = coupled(fluid, discs, solid_operator=operator)
+        seen = []
+        for shift in (0.01, 0.01, 0.0, 0.0, 0.0):
+            coupler.map_particles()
+            seen.append(coupler._disc_velocity[0, 0])
+            discs.position[0, 0] += shift
+        np.testing.assert_allclose(seen, expected, rtol=0, atol=1e-12)
 
 
 class CopyingBGK(PeriodicBGK):

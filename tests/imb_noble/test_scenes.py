@@ -198,9 +198,10 @@ def test_dragged_disc_reaches_the_fluid_velocity_and_damping_explains_the_lag():
 
 @pytest.mark.validation
 def test_light_disc_stays_stable():
-    # Density ratio 1.05: the explicit coupling's feedback from the fluid inside the disc has a root of modulus
-    # close to M_inside / m ~ 0.95 (docs/imb_noble.md). The disc must stay finite, never overtake the stream
-    # and end at the common velocity.
+    # Density ratio 1.05 with the noble operator: the explicit coupling's feedback from the fluid inside the disc
+    # has a root of modulus close to M_inside / m ~ 0.95 (docs/imb_noble.md). The disc must stay finite, never
+    # overtake the stream and end at the common velocity. (The odd bounce-back for moving discs overshoots at the
+    # impulsive start: the test below.)
     _, velocity, load, fluid_mean, _ = drag_history(0.0, density_ratio=1.05, steps=2000)
     assert np.all(np.isfinite(velocity)) and np.all(np.isfinite(load))
     assert velocity.max() < 0.05 * 1.01
