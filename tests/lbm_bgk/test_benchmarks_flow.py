@@ -330,11 +330,12 @@ def test_schafer_turek_2d2_strouhal():
     assert within(st, SCHAFER_TUREK[100]["strouhal"], 0.03), st
 
 
-def shedding_cylinder(cells_per_diameter, u_max_lattice, wall, spin_up=6.0, sampled=3.0, every=5):
-    """2D-2 from the inlet parabola: ``spin_up`` s of flow, then Cd and Cl (on U_mean = 1 m/s) every ``every``
-    steps for ``sampled`` s. Returns St from the lift's zero crossings, the number of periods, and the largest Cd
-    and Cl over the last two whole periods."""
-    sim = Simulation(schafer_turek(100, cells_per_diameter, u_max_lattice=u_max_lattice, wall=wall))
+def shedding_cylinder(cells_per_diameter, u_max_lattice, wall, spin_up=6.0, sampled=3.0, every=5, solver="lbm_bgk"):
+    """2D-2 from the inlet parabola in the fluid ``solver``: ``spin_up`` s of flow, then Cd and Cl (on U_mean =
+    1 m/s) every ``every`` steps for ``sampled`` s. Returns St from the lift's zero crossings, the number of
+    periods, and the largest Cd and Cl over the last two whole periods."""
+    sim = Simulation(schafer_turek(100, cells_per_diameter, u_max_lattice=u_max_lattice,
+                                   wall=wall).with_fluid_solver(solver))
     parabolic_start(sim.fluid, 1.5)
     sim.advance(int(round(spin_up / sim.fluid.dt)))
     dynamic = 0.5 * 1.0 * 1.0**2 * 0.1
@@ -374,14 +375,20 @@ def test_schafer_turek_2d2_interpolated_strouhal_and_lift(interpolated_shedding)
 @pytest.mark.full
 @pytest.mark.long
 @pytest.mark.filterwarnings("ignore:.*Mach")
-@pytest.mark.xfail(strict=True, reason="Cd max stays 3 % above the band at D = 40; the error does not fall with D")
-def test_schafer_turek_2d2_interpolated_drag_maximum(interpolated_shedding):
-    """The issue's target: at D = 40 the largest Cd of a period within 2 % of the band 3.22-3.24. Measured 3.344
-    (+3.2 %) at D = 20 and 3.332 (+2.8 %) at D = 40: the error does not fall as a second-order wall's would (a
-    quarter), so it is not the wall's resolution; its cause (the outlet, the start, compressibility) is not found
-    yet. Expected to fail until it is."""
-    cd_max = interpolated_shedding[40][2]
-    assert within(cd_max, SCHAFER_TUREK[100]["drag_coefficient_max"], 0.02), cd_max
+def test_schafer_turek_2d2_interpolated_drag_maximum():
+    """The issue's target: at D = 40 the largest Cd of a period within 2 % of the band 3.22-3.24. Two errors kept
+    the runs above (3.344 at D = 20, U_m 0.1; 3.332 at D = 40, U_m 0.075, BGK) that the wall's resolution does not
+    explain: the lattice's compressibility, which raises the mean drag with Mach^2 (TRT at D = 40: mean Cd 3.250 at
+    U_m 0.075, 3.212 at 0.025), and the sound waves of the impulsive start, which the reflecting inlet and outlet
+    keep and a viscosity near tau = 1/2 barely damps (after 6 s of spin-up they add 0.05 to Cd max at D = 40,
+    U_m 0.025; after 15 s nothing above 0.001 is left at 19-85 Hz). So: lbm_trt at U_m = 0.025 on the lattice
+    (tau = 0.52) and 15 s of spin-up. Measured Cd max 3.243 (0.1 % above
+    the band), Cl max 0.991, St 0.3015 (9 min on one thread)."""
+    st, periods, cd_max, cl_max = shedding_cylinder(40, 0.025, INTERPOLATED, spin_up=15.0, solver="lbm_trt")
+    ref = SCHAFER_TUREK[100]
+    assert periods >= 8 and within(st, ref["strouhal"], 0.0), (st, periods)
+    assert within(cd_max, ref["drag_coefficient_max"], 0.02), cd_max
+    assert within(cl_max, ref["lift_coefficient_max"], 0.02), cl_max
 
 
 def thesis_cylinder(reynolds, scale, tol=1e-6, limit=200_000):
