@@ -10,7 +10,7 @@ the pressure drop across the bed gives the hydraulic gradient i = dp / (rho_f g 
 whether the bed moved. A first run well below the onset measures Darcy's law; the onset velocity q_c is where
 that law reaches i_c, and the other runs are fractions of it.
 
-    .venv/bin/python examples/fluidisation.py [--quick]
+    .venv/bin/python examples/fluidisation.py [--quick] [--solid-operator odd_bounce_reset]
 
 Full: 200 discs, q / q_c = 0.3, 0.6, 0.8, 0.9, 1.1, 1.2, 1.4, 0.3 s each; ``--quick``: 120 discs, 0.3, 0.8 and
 1.2, 0.15 s. Prints a table and writes examples/output/fluidisation_q<fraction>.nc (discs and fields at the end)
@@ -21,6 +21,7 @@ import argparse
 import math
 from pathlib import Path
 
+import attrs
 import matplotlib
 import numpy as np
 
@@ -37,11 +38,14 @@ GRAIN_DENSITY = 2650.0
 RATIO = 0.8
 
 
-def seep(bed, velocity: float, duration: float, output: Path) -> dict:
-    """One run at the superficial velocity ``velocity`` [m/s]: geotech.seepage_state at its end."""
+def seep(bed, velocity: float, duration: float, output: Path, solid_operator: str = "auto") -> dict:
+    """One run at the superficial velocity ``velocity`` [m/s] with the coupler's ``solid_operator``:
+    geotech.seepage_state at its end."""
     outputs = (OutputSpec("particles", interval=duration / 4), OutputSpec("fields", interval=duration))
     scene = geotech.seepage_scene(bed, RATIO, velocity, material=FINE_SAND, solid_density=GRAIN_DENSITY,
                                   duration=duration, outputs=outputs)
+    scene = scene.evolve(coupling=attrs.evolve(scene.coupling, options={**scene.coupling.options,
+                                                                        "solid_operator": solid_operator}))
     sim = Simulation(scene)
     sim.run(output, overwrite=True, progress=False)
     return geotech.seepage_state(sim, bed)
@@ -50,6 +54,8 @@ def seep(bed, velocity: float, duration: float, output: Path) -> dict:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="120 discs, q / q_c = 0.3, 0.8, 1.2")
+    parser.add_argument("--solid-operator", default="auto",
+                        help="the coupler's solid_operator (docs/imb_noble.md; default: the coupler's choice)")
     args = parser.parse_args(argv)
     count, fractions, duration = ((120, (0.8, 1.2), 0.15) if args.quick else
                                   (200, (0.6, 0.8, 0.9, 1.1, 1.2, 1.4), 0.3))
@@ -61,7 +67,7 @@ def main(argv=None) -> None:
           f"height {bed.surface * 1e3:.3f} mm; Terzaghi i_c = (1 - n)(rho_s / rho_f - 1) = {i_c:.4f}")
     # Kozeny-Carman overestimates k: 0.3 of its onset velocity is well below the onset
     start = 0.3 * geotech.kozeny_carman_onset(bed, RATIO, GRAIN_DENSITY)
-    darcy = seep(bed, start, duration, OUTPUT / "fluidisation_q0.3.nc")
+    darcy = seep(bed, start, duration, OUTPUT / "fluidisation_q0.3.nc", args.solid_operator)
     onset = start * i_c / darcy["gradient"]
     print(f"Darcy's law at q = {start:.3e} m s-1: i = {darcy['gradient']:.4f}; it reaches i_c at q_c = {onset:.4e} "
           f"m s-1")
@@ -70,7 +76,7 @@ def main(argv=None) -> None:
     print(f"{start / onset:6.2f} {start:10.4e} {darcy['gradient']:7.4f} {darcy['gradient'] / i_c:6.3f} "
           f"{start / onset:11.3f} {darcy['rise_d50']:+10.3f}")
     for fraction in fractions:
-        state = seep(bed, fraction * onset, duration, OUTPUT / f"fluidisation_q{fraction:g}.nc")
+        state = seep(bed, fraction * onset, duration, OUTPUT / f"fluidisation_q{fraction:g}.nc", args.solid_operator)
         rows.append((fraction, fraction * onset, state))
         print(f"{fraction:6.2f} {fraction * onset:10.4e} {state['gradient']:7.4f} {state['gradient'] / i_c:6.3f} "
               f"{fraction:11.3f} {state['rise_d50']:+10.3f}")
