@@ -14,7 +14,8 @@ import numpy as np
 from hybrid2d_core.scheduler import Simulation
 from hybrid2d_lbm_bgk.cases import parabolic_start, schafer_turek
 
-DYNAMIC = 0.5 * 1.0 * 1.0**2 * 0.1  # rho U_mean^2 D / 2 [N/m]
+DIAMETER, MEAN_SPEED = 0.1, 1.0  # D [m] and U_mean [m/s] of 2D-2
+DYNAMIC = 0.5 * 1.0 * MEAN_SPEED**2 * DIAMETER  # rho U_mean^2 D / 2 [N/m]
 
 
 def coefficients(cells: int, u_max_lattice: float, fluid: str, spin_up: float, sampled: float):
@@ -44,12 +45,13 @@ def main() -> None:
     centred = lift - lift.mean()
     up = np.flatnonzero((centred[:-1] < 0) & (centred[1:] >= 0))
     crossings = (up + centred[up] / (centred[up] - centred[up + 1])) * dt
-    strouhal = 0.1 / (np.diff(crossings).mean() * 1.0)
+    shedding = 1.0 / np.diff(crossings).mean()  # [Hz]
+    strouhal = shedding * DIAMETER / MEAN_SPEED
     frequency = np.fft.rfftfreq(drag.size, dt)
     spectrum = np.fft.rfft(drag - drag.mean())
     amplitude = 2 * np.abs(spectrum) / drag.size
     largest = sorted(np.argsort(amplitude)[::-1][:8])
-    spectrum[frequency > 2.5 * strouhal * 1.0 / 0.1] = 0  # f_shedding = St U_mean / D
+    spectrum[frequency > 2.5 * shedding] = 0
     without_sound = np.fft.irfft(spectrum, drag.size) + drag.mean()
     print(f"2D-2, {args.fluid}, D = {args.cells}, U_m = {args.u_max} (lattice), {args.spin_up:g} s spin-up: "
           f"mean Cd {drag.mean():.4f}, Cd max {drag.max():.4f}, Cl max {lift.max():.4f}, St {strouhal:.4f} "

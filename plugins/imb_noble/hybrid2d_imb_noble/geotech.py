@@ -260,7 +260,6 @@ def submerged_collapse_state(sim, column: Bed) -> dict[str, float]:
     return {"run_out_ratio": (edge - length) / length, "base_pressure": base, "base_pressure_ratio": base / weight}
 
 
-
 def follow_submerged_collapse(sim, column: Bed, records: int) -> list[dict[str, float]]:
     """Run ``sim`` (a :func:`submerged_collapse_scene`) to its end in ``records`` equal chunks, returning after
     each chunk its time [s] and :func:`submerged_collapse_state`."""
